@@ -3,9 +3,14 @@
 - :mod:`railsim.analysis.signals`: spectra and harmonic components of time histories.
 - :mod:`railsim.analysis.flow`: the flow with its derivatives from the variational equations in C.
 - :mod:`railsim.analysis.periodic`: periodic orbits by shooting, Floquet multipliers, continuation.
+- :mod:`railsim.analysis.lyapunov`: Lyapunov spectra by Benettin's method on the variational equations.
+- :mod:`railsim.analysis.combinations`: spectral peaks of quasi-periodic responses labelled p·f_u + q·f_a.
+- :mod:`railsim.analysis.vibration_forms`: vibration forms (amplitude and phase of every DOF) at one frequency.
 """
 
+from railsim.analysis.combinations import CombinationPeak, combination_peaks, peak_frequency
 from railsim.analysis.flow import FlowDerivative, FlowError, TangentFlow
+from railsim.analysis.lyapunov import LyapunovSpectrum, lyapunov_spectrum, trace_mean
 from railsim.analysis.periodic import (
     Bifurcation,
     ContinuationError,
@@ -16,19 +21,47 @@ from railsim.analysis.periodic import (
     find_periodic_orbit,
 )
 from railsim.analysis.signals import crossing_frequency, harmonics, spectrum
+from railsim.analysis.vibration_forms import (
+    VEHICLE_DOFS,
+    FormComparison,
+    FormComparisonRow,
+    SteadyUnsteadyForms,
+    VibrationForm,
+    compare_forms,
+    format_comparison,
+    modal_assurance,
+    steady_unsteady_forms,
+    vibration_form,
+)
 
 __all__ = [
+    "LyapunovSpectrum",
+    "lyapunov_spectrum",
+    "trace_mean",
+    "VEHICLE_DOFS",
     "Bifurcation",
+    "CombinationPeak",
     "ContinuationError",
     "FlowDerivative",
     "FlowError",
+    "FormComparison",
+    "FormComparisonRow",
     "PeriodicBranch",
     "PeriodicOrbit",
+    "SteadyUnsteadyForms",
     "TangentFlow",
+    "VibrationForm",
+    "combination_peaks",
+    "compare_forms",
     "continue_periodic_orbits",
     "crossing_frequency",
     "estimate_period",
     "find_periodic_orbit",
+    "format_comparison",
     "harmonics",
+    "modal_assurance",
+    "peak_frequency",
     "spectrum",
+    "steady_unsteady_forms",
+    "vibration_form",
 ]
