@@ -532,3 +532,40 @@ def plot_body_sections(
         ax.axis("off")
     fig.suptitle(title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s)")
     return _save(fig, plt, path)
+
+
+def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: str = "", reference=None) -> Path:
+    """Lyapunov exponents estimated from a time series versus the series length (paper, Fig. 15).
+
+    Parameters
+    ----------
+    lengths : array_like
+        Series lengths [s], shape (n,) (log x axis).
+    estimates : array_like
+        Estimated exponents [1/s], shape (n, k), largest first (one line per exponent).
+    path : path
+        The PNG to write.
+    title : str
+        Figure title.
+    reference : sequence of float, optional
+        Reference exponents [1/s] (e.g. the equation-based spectrum), drawn
+        as labelled horizontal lines in the colour of the same exponent.
+    """
+    plt = _pyplot()
+    lengths = np.asarray(lengths, dtype=float)
+    est = np.asarray(estimates, dtype=float).reshape(lengths.size, -1)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for j in range(est.shape[1]):
+        c = colours[j % len(colours)]
+        ax.semilogx(lengths, est[:, j], "o-", color=c, ms=4, lw=1.2, label=f"λ{j + 1} (time series)")
+    if reference is not None:
+        for j, value in enumerate(np.atleast_1d(np.asarray(reference, dtype=float))):
+            c = colours[j % len(colours)]
+            ax.axhline(value, color=c, ls="--", lw=0.9, label=f"λ{j + 1} = {value:.4g} 1/s (equations)")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set(xlabel="length of the series [s]", ylabel="Lyapunov exponent [1/s]")
+    ax.set_title(title or "Lyapunov exponents from the time series versus its length")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return _save(fig, plt, path)

@@ -6,6 +6,7 @@
 - :mod:`railsim.analysis.lyapunov`: Lyapunov spectra by Benettin's method on the variational equations.
 - :mod:`railsim.analysis.combinations`: spectral peaks of quasi-periodic responses labelled p·f_u + q·f_a.
 - :mod:`railsim.analysis.vibration_forms`: vibration forms (amplitude and phase of every DOF) at one frequency.
+- :mod:`railsim.analysis.timeseries_lyapunov`: Lyapunov exponents from one recorded time series (BBA, Fig. 15).
 """
 
 from railsim.analysis.combinations import CombinationPeak, combination_peaks, peak_frequency
@@ -21,6 +22,13 @@ from railsim.analysis.periodic import (
     find_periodic_orbit,
 )
 from railsim.analysis.signals import crossing_frequency, harmonics, spectrum
+from railsim.analysis.timeseries_lyapunov import (
+    SeriesLyapunov,
+    convergence,
+    delay_embedding,
+    lyapunov_from_series,
+    mutual_information_lag,
+)
 from railsim.analysis.vibration_forms import (
     VEHICLE_DOFS,
     FormComparison,
@@ -35,6 +43,11 @@ from railsim.analysis.vibration_forms import (
 )
 
 __all__ = [
+    "SeriesLyapunov",
+    "convergence",
+    "delay_embedding",
+    "lyapunov_from_series",
+    "mutual_information_lag",
     "LyapunovSpectrum",
     "lyapunov_spectrum",
     "trace_mean",
