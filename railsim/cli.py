@@ -98,7 +98,7 @@ def _parser() -> argparse.ArgumentParser:
     cs = sub.add_parser("critical-speed", help="nonlinear critical speed: where the hunting cycle disappears")
     _common(cs)
     _vehicle_options(cs)
-    cs.add_argument("--aero", default="steady", help="aerodynamic loads: none or steady")
+    cs.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
     cs.add_argument("--method", default="path", help="path (the paper's), ramp, shooting or all")
     cs.add_argument("--start-kmh", type=float, default=550.0, help="speed where the hunting cycles are looked for")
     cs.add_argument("--min-kmh", type=float, default=150.0, help="lowest speed followed")
@@ -108,11 +108,14 @@ def _parser() -> argparse.ArgumentParser:
     bf = sub.add_parser("bifurcation", help="hunting amplitudes versus speed (Fig. 8), stable and unstable")
     _common(bf)
     _vehicle_options(bf)
-    bf.add_argument("--aero", default="steady", help="aerodynamic loads: none or steady")
+    bf.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
     bf.add_argument("--speeds", default="300:600:20", metavar="A:B:STEP", help="speeds [km/h]")
     bf.add_argument("--no-shooting", action="store_true", help="path following only (no unstable branch)")
     bf.add_argument("--plot", metavar="FILE", help="the diagram: wheelsets, frames, car body")
     bf.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from railsim.cli_unsteady import add_lyapunov_parser
+
+    add_lyapunov_parser(sub, _common, _vehicle_options)
     c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair")
     _common(c)
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
@@ -479,20 +482,11 @@ def _method_json(result) -> dict:
     }
 
 
-def _check_analysis_args(args) -> None:
-    if args.aero not in ("none", "steady"):
-        raise UsageError(
-            f"--aero {args.aero}: {args.command} follows autonomous hunting cycles (none or steady loads); "
-            "the unsteady-load critical speed is not implemented yet"
-        )
-
-
 def cmd_critical_speed(args) -> int:
     from railsim.critical import METHODS, nonlinear_critical_speed
 
     if args.method not in (*METHODS, "all"):
         raise UsageError(f"--method must be path, ramp, shooting or all, got {args.method!r}")
-    _check_analysis_args(args)
     for name in ("start_kmh", "min_kmh", "step_kmh"):
         v = getattr(args, name)
         if not (v > 0 and v < 2000):
@@ -500,6 +494,10 @@ def cmd_critical_speed(args) -> int:
     if not args.min_kmh < args.start_kmh:
         raise UsageError("--min-kmh must be below --start-kmh")
     model = _load(args)
+    if args.aero == "unsteady":
+        from railsim import cli_unsteady
+
+        return cli_unsteady.critical_speed(args, model)
     res = nonlinear_critical_speed(
         model,
         method=args.method,
@@ -575,9 +573,12 @@ def cmd_critical_speed(args) -> int:
 def cmd_bifurcation(args) -> int:
     from railsim.critical import bifurcation_diagram
 
-    _check_analysis_args(args)
     speeds = _speeds(args.speeds) / 3.6
     model = _load(args)
+    if args.aero == "unsteady":
+        from railsim import cli_unsteady
+
+        return cli_unsteady.bifurcation(args, model, speeds)
     diag = bifurcation_diagram(model, speeds, shooting_branch=not args.no_shooting, progress=not args.quiet)
     out = {
         "contact": model.contact_table.description,
@@ -646,6 +647,7 @@ def main(argv: list[str] | None = None) -> int:
             "stability": cmd_stability,
             "critical-speed": cmd_critical_speed,
             "bifurcation": cmd_bifurcation,
+            "lyapunov": _cmd_lyapunov,
         }
         return commands[args.command](args)
     except (UsageError, ValueError, KeyError) as exc:
@@ -655,6 +657,12 @@ def main(argv: list[str] | None = None) -> int:
     except _analysis_errors() as exc:  # the model's own answer ("no equilibrium", "Newton failed"): one line
         print(f"railsim {args.command}: error: {exc}", file=sys.stderr)
         return 3
+
+
+def _cmd_lyapunov(args) -> int:
+    from railsim.cli_unsteady import cmd_lyapunov
+
+    return cmd_lyapunov(args)
 
 
 def _analysis_errors() -> tuple[type[Exception], ...]:

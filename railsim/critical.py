@@ -119,6 +119,7 @@ def settle(
     tol: float = 5e-3,
     collapse: float = 0.3,
     t0: float = 0.0,
+    forcing_period: float | None = None,
 ) -> CycleSample:
     """Simulate at the current speed in windows until the motion settles or collapses.
 
@@ -145,6 +146,14 @@ def settle(
         See ``reference``.
     t0 : float
         Start time (matters for time-dependent loads).
+    forcing_period : float, optional
+        Period 1/f_a [s] of time-dependent loads.  The amplitudes are then
+        those of the self-excited component alone (the residual of the
+        synchronous average, :mod:`railsim.analysis.forced`), the windows are
+        whole periods (at least eight, so that the beat of two bogies hunting
+        at slightly different frequencies averages out), and the RK4 step is adjusted to divide
+        the period; a run that starts at a whole period ends at one, so the
+        next speed can start at t0 = 0 with the forcing's phase continuous.
 
     Returns
     -------
@@ -159,12 +168,18 @@ def settle(
     x = np.asarray(x0, dtype=float)
     sizes: list[float] = []
     t = t0
+    output_dt = 1e-3
+    if forcing_period is not None:
+        dt, output_dt, window = _forced_grid(forcing_period, dt, window)
     while True:
-        r = simulate(model, t_end=t + window, t0=t, dt=dt, x0=x, output_dt=1e-3)
+        r = simulate(model, t_end=t + window, t0=t, dt=dt, x0=x, output_dt=output_dt)
         if not r.ok:
             raise NoHuntingError(f"the run at {3.6 * model.params['V']:.1f} km/h stopped: {r.message}")
         x, t = r.x[-1].copy(), float(r.t[-1])
-        amps = _amplitudes(model, r.x)
+        if forcing_period is None:
+            amps, y1 = _amplitudes(model, r.x), r.dof("y_w1")
+        else:
+            amps, y1 = _self_excited(model, r, forcing_period)
         size = max(amps[n] for n in LATERAL if n.startswith("y_w"))
         sizes.append(size)
         ref = reference if reference is not None else sizes[0]
@@ -180,8 +195,26 @@ def settle(
         if verdict is None and t - t0 >= t_max - 1e-9:
             verdict = "persists" if len(sizes) < 2 or sizes[-1] >= (1 - 3 * tol) * sizes[-2] else "collapsed"
         if verdict is not None:
-            f = crossing_frequency(r.t, r.dof("y_w1"))
+            f = crossing_frequency(r.t[: y1.size], y1)
             return CycleSample(float(model.params["V"]), amps, f, True, x, t - t0, verdict)
+
+
+def _forced_grid(period: float, dt: float, window: float) -> tuple[float, float, float]:
+    """(RK4 step, output interval, window) for a forced run: whole steps and samples per period, whole periods."""
+    steps = max(1, round(period / dt))
+    every = max(d for d in range(1, max(1, round(1e-3 * steps / period)) + 1) if steps % d == 0)
+    periods = max(8, int(np.ceil(window / period - 1e-9)))
+    return period / steps, every * period / steps, periods * period
+
+
+def _self_excited(model, r, period: float) -> tuple[dict[str, float], np.ndarray]:
+    """Self-excited amplitude of every lateral DOF over the run's whole periods, and the residual of y_w1."""
+    from railsim.analysis.forced import synchronous_split
+
+    cols = [model.state_index(n) for n in LATERAL]
+    _, _, rest = synchronous_split(r.t, r.x[:, cols], period)
+    amps = np.sqrt(2.0) * np.sqrt(np.mean(rest**2, axis=0))
+    return {n: float(a) for n, a in zip(LATERAL, amps)}, rest[:, LATERAL.index("y_w1")]
 
 
 @dataclass
@@ -232,6 +265,8 @@ def path_following(
     t_max: float = 40.0,
     dt: float = 1e-4,
     progress: bool = False,
+    forcing_period: float | None = None,
+    confirm=None,
 ) -> CriticalSpeedResult:
     """Follow the hunting cycle down in speed by simulation until it collapses (paper, Sect. 3.1).
 
@@ -245,8 +280,15 @@ def path_following(
         Decreasing speeds [m/s]; the first must have the cycle.
     refine : float or None
         Bisect the collapse to this width [m/s] (None: no refinement).
-    window, t_max, dt : float
-        See :func:`settle`.
+    window, t_max, dt, forcing_period : float
+        See :func:`settle` (with ``forcing_period`` the self-excited
+        component is followed, and a collapse means the response has become
+        forced-periodic).
+    confirm : callable, optional
+        ``confirm(model, sample, reference) -> bool``, asked when a speed's
+        run ends ``collapsed`` (``reference``: the size of the cycle at the
+        previous speed [m]): True means the motion still holds the cycle (a
+        longer look decides), and the speed counts as one where it persists.
     progress : bool
         A line per speed on stderr.
 
@@ -268,7 +310,8 @@ def path_following(
     try:
         for v in speeds:
             model.params["V"] = v
-            s = settle(model, x, reference=ref, window=window, t_max=t_max, dt=dt)
+            s = settle(model, x, reference=ref, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period)
+            s = _confirmed(model, s, confirm, ref)
             runs += 1
             _log(
                 progress,
@@ -287,7 +330,10 @@ def path_following(
             while hi - lo > refine:
                 v = 0.5 * (hi + lo)
                 model.params["V"] = v
-                s = settle(model, x_hi, reference=ref_hi, window=window, t_max=t_max, dt=dt)
+                s = settle(
+                    model, x_hi, reference=ref_hi, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period
+                )
+                s = _confirmed(model, s, confirm, ref_hi)
                 runs += 1
                 _log(progress, f"  bisect {3.6 * v:7.2f} km/h: {s.verdict}")
                 if s.verdict == "collapsed":
@@ -308,6 +354,13 @@ def path_following(
         None if lo is None else (lo, hi),
         {"runs": runs, "simulated_s": float(sum(b.simulated for b in branch))},
     )
+
+
+def _confirmed(model, sample: CycleSample, confirm, reference: float | None) -> CycleSample:
+    """The sample, with a ``collapsed`` verdict overturned when ``confirm`` says the cycle persists."""
+    if sample.verdict == "collapsed" and confirm is not None and confirm(model, sample, reference):
+        sample.verdict = "persists"
+    return sample
 
 
 def ramp_collapse(
@@ -562,7 +615,13 @@ def _same_cycle(a: CycleSample, b: CycleSample) -> bool:
 
 
 def hunting_branches(
-    model, speed: float, *, t_max: float = 30.0, min_amplitude: float = 5e-5, progress: bool = False
+    model,
+    speed: float,
+    *,
+    t_max: float = 30.0,
+    min_amplitude: float = 5e-5,
+    progress: bool = False,
+    forcing_period: float | None = None,
 ) -> list[HuntingBranch]:
     """The distinct hunting cycles at ``speed`` [m/s] reached from the standard disturbances.
 
@@ -570,7 +629,8 @@ def hunting_branches(
     equilibrium until the motion settles; cycles with a largest wheelset
     amplitude above ``min_amplitude`` [m] are kept, and two are the same
     when their frequencies agree within 10 % and their amplitudes within
-    30 %.
+    30 %.  With ``forcing_period`` (unsteady loads) the amplitudes are those
+    of the self-excited component (see :func:`settle`).
     """
     from railsim.equilibrium import equilibrium
 
@@ -581,7 +641,7 @@ def hunting_branches(
         x_eq = equilibrium(model)
         for label, x0 in _disturbances(model, x_eq):
             try:
-                s = settle(model, x0, t_max=t_max, collapse=0.0)
+                s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period)
             except NoHuntingError as exc:
                 _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {exc}")
                 continue

@@ -569,3 +569,36 @@ def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: st
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     return _save(fig, plt, path)
+
+
+def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, marks=(), title: str = "") -> Path:
+    """Stroboscopic samples of the lateral DOFs against speed (unsteady loads, with the paper's Fig. 24).
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        Speeds [m/s].
+    strobes : sequence of numpy.ndarray
+        Per speed the samples x(k/f_a) of the lateral DOFs in :data:`LATERAL` order [m], shape (K, 7):
+        one point below the unsteady critical speed, a spread (the closed curve) above it.
+    marks : sequence of (speed [m/s], label)
+        Vertical lines.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), sharex=True)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, (panel, dofs) in zip(axes, BIFURCATION_PANELS, strict=True):
+        for k, dof in enumerate(dofs):
+            j = LATERAL.index(dof)
+            for v, s in zip(speeds, strobes):
+                s = np.asarray(s)
+                ax.plot(np.full(s.shape[0], 3.6 * v), 1e3 * s[:, j], ".", ms=2.5, color=colours[k % len(colours)])
+            ax.plot([], [], ".", color=colours[k % len(colours)], label=dof)
+        for speed, label in marks:
+            ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
+            ax.text(3.6 * speed, ax.get_ylim()[1], f" {label}", fontsize=7, va="top", color="0.3")
+        ax.set(xlabel="speed [km/h]", ylabel="lateral displacement at t = k/f_a [mm]", title=panel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(title or "Stroboscopic samples versus speed")
+    return _save(fig, plt, path)

@@ -178,6 +178,7 @@ def test_critical_speed_command_rejects_bad_input_in_one_line(capsys):
     from railsim.cli import main
 
     assert main(["critical-speed", "--method", "guess", "--quiet"]) == 2
-    assert main(["critical-speed", "--aero", "unsteady", "--quiet"]) == 2
+    assert main(["critical-speed", "--aero", "unsteady", "--method", "ramp", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("railsim critical-speed: error:") for line in err)
+    assert "only path following" in err[1]
