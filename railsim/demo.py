@@ -12,6 +12,14 @@ Then the nonlinear critical speed under steady loads (Sect. 3.1, Fig. 8) by
 path following, beside the paper's 524 km/h: for the default pair and for
 the low-conicity flanged cone ``flanged-cone:0.03`` (the stand-in whose
 critical speed comes closest), with the branch diagram of each.
+
+Then the unsteady-load analyses of Sect. 3.2–3.4, each beside the paper's
+value: the unsteady critical speed against the steady one, the self-excited
+frequency f_u against f_s, the largest combination peaks of the spectrum of
+y_w1, the vibration forms compared (amplitude change and phase difference),
+and the three largest Lyapunov exponents at the demo's speed (Benettin with
+the forcing phase counted, as a time-series reconstruction sees it, and the
+time-series estimate).
 """
 
 from __future__ import annotations
@@ -96,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         f"stroboscopic samples every 1/f_a, unsteady loads, {args.speed:g} km/h",
     )
     summary["critical_speed"] = [critical_case(c, out) for c in CRITICAL_CONTACTS]
+    summary["unsteady"] = unsteady_case(results, args.speed, window, out)
     (out / "summary.json").write_text(dumps(summary, indent=2))
 
     s, u = summary["cases"]["steady"], summary["cases"]["unsteady"]
@@ -128,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
             f"  {c['contact']:<26} {nl_text} (paper {PAPER_CRITICAL_KMH:g}); linear {lin_text}; "
             f"{c['branch'] or 'no hunting cycle'}; {c['wall_s']:.0f} s"
         )
+    print_unsteady(summary["unsteady"], args.speed)
     print(f"plots, results and summary in {out}/")
     return 0
 
@@ -160,6 +170,110 @@ def critical_case(contact: str, out: Path) -> dict:
         "notes": res.notes,
         "wall_s": time.perf_counter() - t0,
     }
+
+
+#: The paper's figures under unsteady loads (Sect. 3.2–3.4).
+PAPER_UNSTEADY = {
+    "unsteady_critical_kmh": (538.0, 539.0),
+    "f_s_hz": 2.33,
+    "f_u_hz": 2.29,
+    "combinations": "f_u - 2f_a, f_u - f_a, 2f_u - f_a, f_u + f_a, f_u + 2f_a, 2f_u + f_a",
+    "amplitude_change_pct": 159.0,
+    "phase_difference_deg": 173.0,
+    "lyapunov": "lambda_1, lambda_2 -> 0, lambda_3 < 0 (time series, Fig. 15)",
+}
+
+
+def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> dict:
+    """Sect. 3.2–3.4 at the demo's speed and the unsteady critical speed; writes the figures."""
+    from railsim.analysis import combination_peaks, lyapunov_spectrum, steady_unsteady_forms
+    from railsim.analysis.timeseries_lyapunov import lyapunov_from_series
+    from railsim.plots import plot_body_sections, plot_combination_spectrum, plot_normalised_forms, plot_vibration_forms
+    from railsim.unsteady import unsteady_critical_speed
+
+    steady, unsteady = results["steady"], results["unsteady"]
+    f_a = float(unsteady.params["f_a"])
+    sel = unsteady.window(window)
+    t, y = unsteady.t[sel], unsteady.dof("y_w1")[sel]
+    peaks = combination_peaks(t, y, f_a)
+    ref = steady.window(window)
+    plot_combination_spectrum(
+        t,
+        y,
+        peaks,
+        out / "combination_spectrum_y_w1.png",
+        title=f"y_w1 at {speed_kmh:g} km/h: unsteady (black) and steady (grey) loads (Figs. 11, 23)",
+        reference=(steady.t[ref], steady.dof("y_w1")[ref], "steady loads"),
+    )
+    forms = steady_unsteady_forms(steady, unsteady, window=window)
+    plot_vibration_forms(forms.forms, out / "vibration_forms.png", title="Vibration forms (Figs. 17, 19)")
+    plot_normalised_forms(forms.forms, out / "vibration_forms_normalised.png", title="Figs. 18, 20")
+    plot_body_sections(unsteady, 1.0 / f_a, out / "stroboscopic_bodies.png", title="(y, dy/dt) every 1/f_a")
+    print("railsim demo: Lyapunov exponents (Benettin) ...", file=sys.stderr)
+    model = railsim.load_vehicle(aero="unsteady", V=speed_kmh / 3.6)
+    x0 = initial_state(model, disturbance=3e-3)
+    lyap = lyapunov_spectrum(model, x0, t_end=30.0, dt=1e-4, k=2, t_transient=10.0, forcing_phase=True)
+    series = lyapunov_from_series(t, y, dim=4)
+    print("railsim demo: unsteady critical speed ...", file=sys.stderr)
+    crit = unsteady_critical_speed(model)
+    strongest = forms.self_vs_steady.extreme("change_pct")
+    turned = forms.forced_vs_self.extreme("phase_difference_deg")
+    return {
+        "paper": PAPER_UNSTEADY,
+        "unsteady_critical_speed_kmh": None if crit.speed is None else 3.6 * crit.speed,
+        "steady_critical_speed_kmh": None if crit.steady_speed is None else 3.6 * crit.steady_speed,
+        "bracket_kmh": None if crit.bracket is None else [3.6 * v for v in crit.bracket],
+        "critical_wall_s": crit.wall_s,
+        "f_s_hz": forms.f_s,
+        "f_u_hz": forms.f_u,
+        "f_a_hz": f_a,
+        "combination_peaks": [p.as_dict() for p in peaks[:8]],
+        "largest_amplitude_change": {"dof": strongest.name, "change_pct": strongest.change_pct},
+        "largest_phase_difference_f_u_f_a": {"dof": turned.name, "deg": turned.phase_difference_deg},
+        "mac_f_s_f_u": {
+            "translation": forms.self_vs_steady.mac_translation,
+            "rotation": forms.self_vs_steady.mac_rotation,
+        },
+        "lyapunov_benettin": [float(v) for v in lyap.exponents],
+        "lyapunov_wall_s": lyap.wall_s,
+        "lyapunov_series_y_w1": [float(v) for v in series.exponents],
+    }
+
+
+def print_unsteady(u: dict, speed_kmh: float) -> None:
+    """The unsteady-load figures beside the paper's."""
+    p = u["paper"]
+    uc, sc = u["unsteady_critical_speed_kmh"], u["steady_critical_speed_kmh"]
+    lo, hi = p["unsteady_critical_kmh"]
+    print("Unsteady aerodynamic loads (f_a = 1 Hz, C_u/C_s = 0.2):")
+    print(
+        f"  unsteady critical speed {uc:.1f} km/h against steady {sc:.1f} km/h "
+        f"(paper: between {lo:g} and {hi:g}, against {PAPER_CRITICAL_KMH:g}); {u['critical_wall_s']:.0f} s"
+        if uc and sc
+        else "  unsteady critical speed: not found"
+    )
+    print(
+        f"  self-excited frequency f_u {u['f_u_hz']:.3f} Hz against f_s {u['f_s_hz']:.3f} Hz "
+        f"(paper {p['f_u_hz']:g} against {p['f_s_hz']:g}); vibration forms MAC "
+        f"{u['mac_f_s_f_u']['translation']:.3f} (translations)"
+    )
+    peaks = ", ".join(
+        f"{r['label']} {r['frequency']:.2f} Hz {1e3 * r['amplitude']:.3f} mm" for r in u["combination_peaks"][:6]
+    )
+    print(f"  largest peaks of y_w1: {peaks}")
+    print(f"  (paper: {p['combinations']})")
+    a, ph = u["largest_amplitude_change"], u["largest_phase_difference_f_u_f_a"]
+    print(
+        f"  largest amplitude change f_s -> f_u {a['change_pct']:+.0f} % ({a['dof']}), largest phase difference "
+        f"f_u -> f_a {ph['deg']:+.0f} deg ({ph['dof']}) (paper: +{p['amplitude_change_pct']:g} %, "
+        f"{p['phase_difference_deg']:g} deg)"
+    )
+    lb = ", ".join(f"{v:.3f}" for v in u["lyapunov_benettin"])
+    ls = ", ".join(f"{v:.3f}" for v in u["lyapunov_series_y_w1"])
+    print(
+        f"  three largest Lyapunov exponents at {speed_kmh:g} km/h [1/s]: Benettin {lb} (forcing phase counted, "
+        f"{u['lyapunov_wall_s']:.0f} s); time series of y_w1 {ls} (paper: {p['lyapunov']})"
+    )
 
 
 if __name__ == "__main__":

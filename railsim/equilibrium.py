@@ -184,9 +184,7 @@ def _newton(res: _Residual, tol: float, max_iter: int) -> np.ndarray:
                     return res.state(z)
                 raise EquilibriumError(f"Newton's line search failed at scaled residual {norm:.3g}")
         z, r = trial, r_trial
-    raise EquilibriumError(
-        f"no convergence in {max_iter} Newton steps (scaled residual {np.max(np.abs(r)):.3g})"
-    )
+    raise EquilibriumError(f"no convergence in {max_iter} Newton steps (scaled residual {np.max(np.abs(r)):.3g})")
 
 
 def _powell(res: _Residual, tol: float, max_iter: int) -> np.ndarray:

@@ -14,11 +14,12 @@ quasi-periodic response a self-excited component at f_u (incommensurate with
 f_a) survives: the stroboscopic samples lie on a closed curve of the size of
 that component, and the residual holds it.  The measure of the self-excited
 component is the residual's amplitude √2·RMS (for a sine of amplitude A it is
-A·√(1 − |c_K|²), with c_K the mean of e^{2πi f_u kP} over the K periods —
-close to A unless f_u is within about f_a/K of a multiple of f_a, the
-near-lock-in case the paper excludes).  The response is quasi-periodic when
-that component exceeds ``threshold`` times the whole motion's amplitude (and
-``floor`` in absolute terms), forced-periodic otherwise.
+A·√(1 − |c_K|²) on average over the sine's phase, within O(1/K) for one
+phase, with c_K the mean of e^{2πi f_u kP} over the K periods — close to A
+unless f_u is within about f_a/K of a multiple of f_a, the near-lock-in case
+the paper excludes).  The response is quasi-periodic when that component
+exceeds ``threshold`` times the whole motion's amplitude (and ``floor`` in
+absolute terms), forced-periodic otherwise.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ def _whole_periods(t: np.ndarray, period: float) -> tuple[int, int]:
     if t.ndim != 1 or t.size < 3:
         raise ValueError("the record needs at least three samples")
     h = (t[-1] - t[0]) / (t.size - 1)
+    if not np.allclose(np.diff(t), h, rtol=1e-6, atol=0.0):
+        raise ValueError("the record must be sampled uniformly")
     M = round(period / h)
     if M < 2 or abs(M * h - period) > 1e-6 * period:
         raise ValueError(f"the sample spacing {h:.6g} s does not divide the forcing period {period:.6g} s")
@@ -103,7 +106,8 @@ class ResponseClass:
         size of the closed curve; 0 for a fixed point).
     self_frequency : float
         Mean crossing frequency of the residual of the column with the
-        largest self-excited component [Hz] (NaN when forced-periodic).
+        largest self-excited share among those that make the verdict [Hz]
+        (NaN when forced-periodic).
     periods : int
         Whole forcing periods used.
     """
@@ -153,8 +157,9 @@ def classify_response(t, X, period: float, *, threshold: float = 0.05, floor: fl
     total = np.sqrt(2.0) * np.std(Xw, axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratios = np.where(total > 0, self_amp / np.where(total > 0, total, 1.0), 0.0)
-    j = int(np.argmax(self_amp))
-    quasi = bool(np.any((ratios > threshold) & (self_amp > floor)))
+    deciding = (ratios > threshold) & (self_amp > floor)
+    quasi = bool(np.any(deciding))
+    j = int(np.argmax(np.where(deciding, ratios, -1.0)))  # the column that makes the verdict
     strobes = stroboscopic_samples(t, X2, period)
     return ResponseClass(
         verdict="quasi-periodic" if quasi else "forced-periodic",
