@@ -942,10 +942,12 @@ def main(argv: list[str] | None = None) -> int:
     bench_dopri5(model, settings, rows)
     bench_stability(rows)
     from periodic import bench_periodic  # bench/periodic.py, beside this script
+    from unsteady import bench_unsteady  # bench/unsteady.py
 
-    more_rows, more_checks = bench_periodic(settings.quick, log)
-    rows += [Row(**r) for r in more_rows]
-    checks += [Check(**c) for c in more_checks]
+    for bench in (bench_periodic, bench_unsteady):
+        more_rows, more_checks = bench(settings.quick, log)
+        rows += [Row(**r) for r in more_rows]
+        checks += [Check(**c) for c in more_checks]
     total = time.perf_counter() - start
 
     text = report(rows, checks)

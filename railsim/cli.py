@@ -269,6 +269,7 @@ def cmd_simulate(args) -> int:
                     )
                 )
             )
+            plots += _unsteady_plots(res, model, window, d)
     summary = {
         "status": res.status,
         "message": res.message,
@@ -300,6 +301,23 @@ def cmd_simulate(args) -> int:
         print(f"railsim simulate: stopped early: {res.message}", file=sys.stderr)
         return 3
     return 0
+
+
+def _unsteady_plots(res, model, window: float, d) -> list[str]:
+    """Under unsteady loads: every body's stroboscopic map on (y, dy/dt) and the labelled spectrum of y_w1."""
+    from railsim.analysis import combination_peaks
+    from railsim.plots import plot_body_sections, plot_combination_spectrum
+
+    period = 1.0 / model.params["f_a"]
+    out = [str(plot_body_sections(res, period, d / "stroboscopic_bodies.png", t_start=res.t[-1] - window))]
+    sel = res.window(window)
+    t, y = res.t[sel], res.dof("y_w1")[sel]
+    try:
+        peaks = combination_peaks(t, y, model.params["f_a"])
+    except ValueError:  # too short or non-uniform: no labelled spectrum
+        return out
+    out.append(str(plot_combination_spectrum(t, y, peaks, d / "combination_spectrum_y_w1.png", title="y_w1")))
+    return out
 
 
 def _speeds(text: str):

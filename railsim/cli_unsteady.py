@@ -166,7 +166,14 @@ def add_lyapunov_parser(sub, common, vehicle_options) -> None:
     ly.add_argument("--k", default="3", help="number of exponents, or 'full' for the whole spectrum")
     ly.add_argument("--t-end", type=float, default=40.0, metavar="S", help="end time of the run [s]")
     ly.add_argument("--t-transient", type=float, default=10.0, metavar="S", help="transient not averaged [s]")
-    ly.add_argument("--dt", type=float, default=1e-4, metavar="S", help="RK4 step [s]")
+    ly.add_argument(
+        "--dt",
+        type=float,
+        default=5e-5,
+        metavar="S",
+        help="RK4 step [s]; 5e-5 by default: at 1e-4 s, whole steps per 1 s forcing period, the RK4 map "
+        "phase-locks the hunting on the 10 µm contact table (top exponent -0.08 instead of 0)",
+    )
     ly.add_argument("--disturbance-mm", type=float, default=3.0, help="initial lateral offset of wheelset 1")
     ly.add_argument(
         "--forcing-phase", action="store_true", help="count the phase of the unsteady loads as a state (one more 0)"

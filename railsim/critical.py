@@ -622,6 +622,7 @@ def hunting_branches(
     min_amplitude: float = 5e-5,
     progress: bool = False,
     forcing_period: float | None = None,
+    dt: float = 1e-4,
 ) -> list[HuntingBranch]:
     """The distinct hunting cycles at ``speed`` [m/s] reached from the standard disturbances.
 
@@ -630,7 +631,7 @@ def hunting_branches(
     amplitude above ``min_amplitude`` [m] are kept, and two are the same
     when their frequencies agree within 10 % and their amplitudes within
     30 %.  With ``forcing_period`` (unsteady loads) the amplitudes are those
-    of the self-excited component (see :func:`settle`).
+    of the self-excited component (see :func:`settle`); ``dt`` is the RK4 step [s].
     """
     from railsim.equilibrium import equilibrium
 
@@ -641,7 +642,7 @@ def hunting_branches(
         x_eq = equilibrium(model)
         for label, x0 in _disturbances(model, x_eq):
             try:
-                s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period)
+                s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period, dt=dt)
             except NoHuntingError as exc:
                 _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {exc}")
                 continue

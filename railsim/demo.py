@@ -186,7 +186,7 @@ PAPER_UNSTEADY = {
 
 def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> dict:
     """Sect. 3.2–3.4 at the demo's speed and the unsteady critical speed; writes the figures."""
-    from railsim.analysis import combination_peaks, lyapunov_spectrum, steady_unsteady_forms
+    from railsim.analysis import combination_peaks, format_comparison, lyapunov_spectrum, steady_unsteady_forms
     from railsim.analysis.timeseries_lyapunov import lyapunov_from_series
     from railsim.plots import plot_body_sections, plot_combination_spectrum, plot_normalised_forms, plot_vibration_forms
     from railsim.unsteady import unsteady_critical_speed
@@ -209,10 +209,18 @@ def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> 
     plot_vibration_forms(forms.forms, out / "vibration_forms.png", title="Vibration forms (Figs. 17, 19)")
     plot_normalised_forms(forms.forms, out / "vibration_forms_normalised.png", title="Figs. 18, 20")
     plot_body_sections(unsteady, 1.0 / f_a, out / "stroboscopic_bodies.png", title="(y, dy/dt) every 1/f_a")
+    (out / "vibration_forms.txt").write_text(
+        f"f_s = {forms.f_s:.4f} Hz (steady) against f_u = {forms.f_u:.4f} Hz (unsteady), Figs. 17-18\n"
+        + format_comparison(forms.self_vs_steady)
+        + f"\n\nf_u = {forms.f_u:.4f} Hz against f_a = {forms.f_a:g} Hz (unsteady), Figs. 19-20\n"
+        + format_comparison(forms.forced_vs_self)
+        + "\n"
+    )
     print("railsim demo: Lyapunov exponents (Benettin) ...", file=sys.stderr)
     model = railsim.load_vehicle(aero="unsteady", V=speed_kmh / 3.6)
     x0 = initial_state(model, disturbance=3e-3)
-    lyap = lyapunov_spectrum(model, x0, t_end=30.0, dt=1e-4, k=2, t_transient=10.0, forcing_phase=True)
+    # dt 5e-5 s: at 1e-4 s (whole steps per forcing period) the RK4 map phase-locks the hunting (see README)
+    lyap = lyapunov_spectrum(model, x0, t_end=30.0, dt=5e-5, k=3, t_transient=10.0, forcing_phase=True)
     series = lyapunov_from_series(t, y, dim=4)
     print("railsim demo: unsteady critical speed ...", file=sys.stderr)
     crit = unsteady_critical_speed(model)
@@ -234,7 +242,8 @@ def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> 
             "translation": forms.self_vs_steady.mac_translation,
             "rotation": forms.self_vs_steady.mac_rotation,
         },
-        "lyapunov_benettin": [float(v) for v in lyap.exponents],
+        "lyapunov_benettin": [float(v) for v in lyap.exponents[:3]],
+        "lyapunov_benettin_all": [float(v) for v in lyap.exponents],
         "lyapunov_wall_s": lyap.wall_s,
         "lyapunov_series_y_w1": [float(v) for v in series.exponents],
     }

@@ -127,11 +127,11 @@ def response_at(model, x0, *, settle: float = 20.0, periods: int = 20, dt: float
 COLLAPSE = 0.3
 
 
-def _still_quasi_periodic(model, sample, reference: float | None) -> bool:
+def _still_quasi_periodic(model, sample, reference: float | None, dt: float = 1e-4) -> bool:
     """A longer look after a ``collapsed`` verdict: is the response from its last state still quasi-periodic,
     with a self-excited wheelset component of at least :data:`COLLAPSE` times the previous speed's?"""
     try:
-        cls, _ = response_at(model, sample.state)
+        cls, _ = response_at(model, sample.state, dt=dt)
     except NoHuntingError:
         return False
     wheelsets = [LATERAL.index(n) for n in LATERAL if n.startswith("y_w")]
@@ -148,6 +148,7 @@ def unsteady_critical_speed(
     refine: float = 0.5 / 3.6,
     steady: bool = True,
     confirm: bool = True,
+    dt: float = 1e-4,
     progress: bool = False,
 ) -> UnsteadyCriticalSpeed:
     """The unsteady critical speed of the vehicle (paper, Sect. 3.4) by path following from the hunting state.
@@ -167,6 +168,8 @@ def unsteady_critical_speed(
         Also compute the nonlinear critical speed under the steady loads alone.
     confirm : bool
         Confirm both ends of the bracket with :func:`response_at`.
+    dt : float
+        RK4 step [s] (adjusted to divide the forcing period).
     progress : bool
         Lines on stderr.
 
@@ -179,7 +182,7 @@ def unsteady_critical_speed(
     saved = model.params["V"]
     notes: list[str] = []
     _log(progress, f"unsteady loads (f_a = {1 / P:g} Hz): hunting state at {3.6 * start:.1f} km/h")
-    branches = hunting_branches(model, start, forcing_period=P, progress=progress)
+    branches = hunting_branches(model, start, forcing_period=P, progress=progress, dt=dt)
     if not branches:
         notes.append(f"no self-excited component at {3.6 * start:.0f} km/h from the standard disturbances")
         return UnsteadyCriticalSpeed(None, None, None, None, float("nan"), {}, None, start_speed=start, notes=notes)
@@ -192,7 +195,8 @@ def unsteady_critical_speed(
         speeds,
         refine=refine,
         forcing_period=P,
-        confirm=_still_quasi_periodic,
+        confirm=lambda m, sample, ref: _still_quasi_periodic(m, sample, ref, dt),
+        dt=dt,
         progress=progress,
     )
     above = min(path.branch, key=lambda s: s.speed)
@@ -213,9 +217,9 @@ def unsteady_critical_speed(
         if confirm and path.bracket is not None:
             lo, hi = path.bracket
             model.params["V"] = lo
-            result.below, _ = response_at(model, above.state)
+            result.below, _ = response_at(model, above.state, dt=dt)
             model.params["V"] = hi
-            result.above, _ = response_at(model, above.state)
+            result.above, _ = response_at(model, above.state, dt=dt)
             for end, cls, want in (("below", result.below, False), ("above", result.above, True)):
                 if cls.quasi_periodic != want:
                     notes.append(f"the confirming run {end} the bracket is {cls.verdict} (ratio {cls.ratio:.3g})")

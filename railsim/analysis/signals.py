@@ -36,7 +36,11 @@ def spectrum(t: np.ndarray, signal: np.ndarray, *, window: str = "hann") -> tupl
     y = np.asarray(signal, dtype=float)
     if t.size < 4 or t.shape != y.shape:
         raise ValueError("spectrum: t and signal must be 1-D arrays of the same length >= 4")
+    if window not in ("hann", "none"):
+        raise ValueError(f"spectrum: window must be 'hann' or 'none', got {window!r}")
     dt = (t[-1] - t[0]) / (t.size - 1)
+    if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=0.0):
+        raise ValueError("spectrum: the samples must be uniformly spaced in time")
     y = y - y.mean()
     w = np.hanning(y.size) if window == "hann" else np.ones(y.size)
     amp = 2.0 * np.abs(np.fft.rfft(y * w)) / w.sum()
