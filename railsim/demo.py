@@ -202,7 +202,7 @@ def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> 
         y,
         peaks,
         out / "combination_spectrum_y_w1.png",
-        title=f"y_w1 at {speed_kmh:g} km/h: unsteady (black) and steady (grey) loads (Figs. 11, 23)",
+        title=f"y_w1 at {speed_kmh:g} km/h: unsteady (blue) and steady (grey) loads (Figs. 11, 23)",
         reference=(steady.t[ref], steady.dof("y_w1")[ref], "steady loads"),
     )
     forms = steady_unsteady_forms(steady, unsteady, window=window)
