@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 SOURCES := pyproject.toml setup.py $(wildcard generated/*) $(wildcard modelgen/*.py) modelgen/runtime/rt.h
 export RAILSIM_CACHE ?= $(CURDIR)/.cache/railsim
 
-.PHONY: all venv build generate check test lint bench demo clean
+.PHONY: all venv build generate check test lint bench bench-study demo clean
 
 all: build
 
@@ -38,6 +38,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/run.py
+
+bench-study: $(STAMP)     ## the paper's L25 study on 2 workers, and the parallel efficiency (about 15 min)
+	$(PY) bench/study.py
 
 demo: $(STAMP)
 	$(PY) -m railsim.demo

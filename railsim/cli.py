@@ -116,6 +116,9 @@ def _parser() -> argparse.ArgumentParser:
     from railsim.cli_unsteady import add_lyapunov_parser
 
     add_lyapunov_parser(sub, _common, _vehicle_options)
+    from railsim.cli_study import add_study_parser
+
+    add_study_parser(sub)
     c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair")
     _common(c)
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
@@ -666,6 +669,7 @@ def main(argv: list[str] | None = None) -> int:
             "critical-speed": cmd_critical_speed,
             "bifurcation": cmd_bifurcation,
             "lyapunov": _cmd_lyapunov,
+            "study": _cmd_study,
         }
         return commands[args.command](args)
     except (UsageError, ValueError, KeyError) as exc:
@@ -683,14 +687,21 @@ def _cmd_lyapunov(args) -> int:
     return cmd_lyapunov(args)
 
 
+def _cmd_study(args) -> int:
+    from railsim.cli_study import cmd_study
+
+    return cmd_study(args)
+
+
 def _analysis_errors() -> tuple[type[Exception], ...]:
     """Errors of the analyses that describe the vehicle's behaviour, not a bug (reported in one line)."""
     from railsim.analysis.flow import FlowError
     from railsim.analysis.periodic import ContinuationError
     from railsim.critical import NoHuntingError
     from railsim.equilibrium import EquilibriumError
+    from railsim.studies.spec import StudyError
 
-    return (EquilibriumError, ContinuationError, FlowError, NoHuntingError)
+    return (EquilibriumError, ContinuationError, FlowError, NoHuntingError, StudyError)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,77 @@
+"""The command line of parameter studies: ``railsim study run | l25 | report``.
+
+In: parsed arguments (see :func:`add_study_parser`).
+Out: progress on stderr, the report on stdout (or one strict JSON object with
+``--json``), and the analysis files in the output directory.
+"""
+
+from __future__ import annotations
+
+from railsim.cli import UsageError, print_json
+
+
+def add_study_parser(sub) -> None:
+    """The ``study`` subcommand and its three actions."""
+    st = sub.add_parser("study", help="parameter studies (orthogonal arrays, full factorials) on a pool or Dask")
+    acts = st.add_subparsers(dest="action", required=True)
+    for name, text in (("run", "run a study file"), ("l25", "run the paper's L25 study (Sect. 3.5)")):
+        a = acts.add_parser(name, help=text)
+        if name == "run":
+            a.add_argument("study", metavar="STUDY.toml", help="the study file")
+        a.add_argument("--out", required=True, metavar="DIR", help="output directory (a rerun resumes it)")
+        where = a.add_mutually_exclusive_group()
+        where.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+        where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
+        a.add_argument("--retry-failed", action="store_true", help="recompute the cases stored as failed")
+        a.add_argument("--cases", metavar="LIST", help="compute only these cases, e.g. 1,2,5 (0: the nominal vehicle)")
+        a.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        a.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r = acts.add_parser("report", help="re-render the analysis of a study directory (computes nothing)")
+    r.add_argument("out", metavar="DIR", help="the study directory")
+    r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def cmd_study(args) -> int:
+    """``railsim study``: run (resuming) or report a study."""
+    import railsim
+    from railsim.studies.report import render_report
+    from railsim.studies.runner import run_study
+    from railsim.studies.spec import PAPER_L25, load_study
+    from railsim.studies.store import StudyStore
+
+    if args.action == "report":
+        store = StudyStore(args.out)
+        records = sorted(store.records().values(), key=lambda r: r["case"])
+        out = render_report(args.out, store.meta, records)
+        out.update({"computed": 0, "reused": len(records)})
+    else:
+        path = PAPER_L25 if args.action == "l25" else args.study
+        known = railsim.load_vehicle(aero="none").param_names
+        spec = load_study(path, known_params=known)
+        if args.workers is not None and args.workers < 1:
+            raise UsageError(f"--workers must be at least 1, got {args.workers}")
+        only = None
+        if args.cases:
+            try:
+                only = [int(v) for v in args.cases.split(",")]
+            except ValueError:
+                raise UsageError(f"--cases must be case numbers separated by commas, got {args.cases!r}") from None
+        run = run_study(
+            spec,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            retry_failed=args.retry_failed,
+            only=only,
+            progress=not args.quiet,
+        )
+        records = sorted(StudyStore(args.out).records().values(), key=lambda r: r["case"])
+        out = render_report(args.out, StudyStore(args.out).meta, records)
+        out.update({"computed": run.computed, "reused": run.reused, "wall_s": run.wall_s, "executor": run.executor})
+    if args.json:
+        print_json(out)
+        return 0
+    print(out["text"])
+    if "computed" in out:
+        print(f"{out['computed']} case(s) computed, {out['reused']} reused; files in {args.out}/")
+    return 0

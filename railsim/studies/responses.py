@@ -1,0 +1,129 @@
+"""The response of one study case, computed where it runs (a local worker process or a Dask worker).
+
+In: the study's content (``StudySpec.as_dict()``: plain data, so it pickles)
+and one case (``Case.as_dict()``).
+Out: the case's record, a JSON-ready dict (see :func:`run_case`).  The
+compiled vehicle is never pickled: every worker process builds or loads it
+from its own cache (``load_vehicle``) once per (aero, contact) and resets its
+parameters to the defaults before each case.
+
+Responses (all in km/h) and their ``[study.options]``:
+
+``unsteady_critical_speed``
+    :func:`railsim.unsteady.unsteady_critical_speed` (``start_kmh`` 550,
+    ``min_kmh`` 150, ``step_kmh`` 25, ``dt`` 1e-4; no steady comparison).
+``nonlinear_critical_speed``
+    :func:`railsim.critical.nonlinear_critical_speed` by path following
+    (``start_kmh``, ``min_kmh``, ``step_kmh``).
+``linear_critical_speed``
+    :func:`railsim.stability.linear_critical_speed` (``min_kmh`` 100,
+    ``max_kmh`` 800).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+import traceback
+
+#: Compiled vehicles of this worker process by (aero, contact), with their default parameters.
+_MODELS: dict = {}
+
+
+def _vehicle(aero: str, contact: str | None):
+    import railsim
+
+    key = (aero, contact)
+    if key not in _MODELS:
+        model = railsim.load_vehicle(aero=aero, contact=contact)
+        _MODELS[key] = (model, dict(model.params.items()))
+    model, defaults = _MODELS[key]
+    for name, value in defaults.items():
+        model.params[name] = value
+    return model
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages a record depends on."""
+    import numpy
+    import scipy
+    import sympy
+
+    import railsim
+
+    return {
+        "railsim": getattr(railsim, "__version__", "unknown"),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "sympy": sympy.__version__,
+    }
+
+
+def response(model, name: str, options: dict) -> tuple[float | None, dict]:
+    """The response ``name`` of ``model`` [km/h] and details (bracket, notes)."""
+    if name == "linear_critical_speed":
+        from railsim.stability import linear_critical_speed
+
+        c = linear_critical_speed(model, options.get("min_kmh", 100.0), options.get("max_kmh", 800.0))
+        return 3.6 * c.speed, {"frequency_hz": float(c.frequency_hz), "mode": c.mode}
+    start = options.get("start_kmh", 550.0) / 3.6
+    lowest = options.get("min_kmh", 150.0) / 3.6
+    step = options.get("step_kmh", 25.0) / 3.6
+    if name == "nonlinear_critical_speed":
+        from railsim.critical import nonlinear_critical_speed
+
+        r = nonlinear_critical_speed(model, method="path", start=start, lowest=lowest, step=step, linear=False)
+        return (None if r.speed is None else 3.6 * r.speed), {"notes": r.notes}
+    if name == "unsteady_critical_speed":
+        from railsim.unsteady import unsteady_critical_speed
+
+        r = unsteady_critical_speed(
+            model, start=start, lowest=lowest, step=step, steady=False, dt=options.get("dt", 1e-4)
+        )
+        details = {
+            "bracket_kmh": None if r.bracket is None else [3.6 * v for v in r.bracket],
+            "frequency_hz": r.frequency if r.speed is not None else None,
+            "notes": r.notes,
+        }
+        return (None if r.speed is None else 3.6 * r.speed), details
+    raise ValueError(f"unknown response {name!r}")
+
+
+def run_case(study: dict, case: dict) -> dict:
+    """Compute one case; never raises: a failure is recorded with its error (status ``failed``)."""
+    start = time.perf_counter()
+    record = {
+        **case,
+        "response": None,
+        "response_name": study["response"],
+        "unit": "km/h",
+        "status": "ok",
+        "error": None,
+        "model_hash": None,
+        "versions": {},
+        "worker": f"{platform.node()}:{os.getpid()}",
+        "details": {},
+    }
+    try:
+        record["versions"] = versions()
+        model = _vehicle(study["aero"], study["contact"])
+        record["model_hash"] = getattr(model, "fingerprint", None)
+        for name, value in {**study["parameters"], **case["params"]}.items():
+            model.params[name] = value
+        value, details = response(model, study["response"], study["options"])
+        record["details"] = details
+        if value is None:
+            record["status"], record["error"] = (
+                "failed",
+                "no critical speed found: " + "; ".join(details.get("notes") or []),
+            )
+        else:
+            record["response"] = float(value)
+    except Exception as exc:  # noqa: BLE001 - a failing case is recorded, the study goes on
+        record["status"] = "failed"
+        record["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        record["details"] = {"traceback": traceback.format_exc(limit=8)}
+    record["wall_s"] = time.perf_counter() - start
+    return record

@@ -1,0 +1,170 @@
+"""Run a study's pending cases on a local process pool or a Dask cluster, storing each as it finishes.
+
+In: a :class:`~railsim.studies.spec.StudySpec`, an output directory and the
+execution choice: ``workers`` local processes (default: the number of cores)
+or a Dask scheduler address (``tcp://HOST:PORT``, ``distributed.Client``).
+Out: :class:`StudyRun` — every case's record (stored and new), how many were
+computed and how many reused, and the analysis.
+
+The cases are independent, so they go to the workers as plain data (the
+study's content and the case): each worker builds or loads the compiled
+vehicle from its own cache (:mod:`railsim.studies.responses`); nothing
+compiled is pickled.  The parent writes every record as soon as its case
+finishes (:class:`~railsim.studies.store.StudyStore`, atomic), so killing the
+run loses at most the cases in flight, and a rerun with the same directory
+computes only the cases not yet stored.  Progress (cases done out of total,
+and the ETA) goes to stderr.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from railsim.studies.responses import run_case
+from railsim.studies.spec import StudyError, StudySpec
+from railsim.studies.store import StudyStore
+
+
+@dataclass
+class StudyRun:
+    """The result of :func:`run_study`: records by case number and the counts."""
+
+    spec: StudySpec
+    out: Path
+    records: list[dict]
+    computed: int
+    reused: int
+    wall_s: float = 0.0
+    executor: str = ""
+    notes: list[str] = field(default_factory=list)
+
+
+class _Progress:
+    def __init__(self, total: int, reused: int, workers: int, enabled: bool) -> None:
+        self.total, self.done, self.workers, self.enabled = total, reused, max(1, workers), enabled
+        self.start = time.perf_counter()
+        self.computed = 0
+
+    def tick(self, record: dict) -> None:
+        self.done += 1
+        self.computed += 1
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        left = self.total - self.done
+        eta = elapsed / self.computed * left if self.computed else float("nan")
+        status = "ok" if record["status"] == "ok" else f"FAILED ({record['error']})"
+        value = f"{record['response']:.1f} {record.get('unit', '')}" if record["response"] is not None else "-"
+        sys.stderr.write(
+            f"study: {self.done}/{self.total} cases done, case {record['case']}: {value} {status}; "
+            f"ETA {_duration(eta)}\n"
+        )
+        sys.stderr.flush()
+
+
+def _duration(seconds: float) -> str:
+    if seconds != seconds:
+        return "?"
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
+
+
+def _local(study: dict, cases: list[dict], workers: int):
+    """Records as they finish from a local pool of ``workers`` processes (spawned: a clean interpreter each)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(run_case, study, c) for c in cases]
+        for f in as_completed(futures):
+            yield f.result()
+
+
+def _dask(study: dict, cases: list[dict], scheduler):
+    """Records as they finish from a Dask cluster (an address, or a ``distributed.Client``/cluster object)."""
+    import distributed
+
+    own = not isinstance(scheduler, distributed.Client)
+    client = distributed.Client(scheduler) if own else scheduler
+    try:
+        futures = client.map(run_case, [study] * len(cases), cases, pure=False)
+        for f in distributed.as_completed(futures):
+            yield f.result()
+    finally:
+        if own:
+            client.close()
+
+
+def run_study(
+    spec: StudySpec,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler=None,
+    retry_failed: bool = False,
+    only=None,
+    progress: bool = True,
+) -> StudyRun:
+    """Compute the study's cases not yet in ``out`` and store each one as it finishes.
+
+    Besides the design's cases (numbered from 1) the nominal vehicle is case 0
+    (every factor at its default), the reference of the paper's variation range.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    out : path
+        Output directory (created; a directory of another study is refused).
+    workers : int, optional
+        Local worker processes (default: the number of cores).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (``tcp://HOST:PORT``) or client: run there instead.
+    retry_failed : bool
+        Also recompute the cases stored as failed.
+    only : sequence of int, optional
+        Compute only these case numbers (0 is the nominal vehicle); the others stay as stored.
+    progress : bool
+        Cases done, total and ETA on stderr.
+    """
+    if workers is not None and scheduler is not None:
+        raise StudyError("give either workers or a scheduler, not both")
+    if workers is not None and workers < 1:
+        raise StudyError(f"workers must be at least 1, got {workers}")
+    start = time.perf_counter()
+    store = StudyStore(out, spec)
+    stored = store.records()
+    cases = [spec.nominal_case(), *spec.cases()]
+    if only is not None:
+        wanted = {int(k) for k in only}
+        unknown = wanted - {c.number for c in cases}
+        if unknown:
+            raise StudyError(f"no case(s) {sorted(unknown)} in the study (cases 0 to {len(cases) - 1})")
+        cases = [c for c in cases if c.number in wanted]
+    pending = [c for c in cases if c.number not in stored or (retry_failed and stored[c.number]["status"] != "ok")]
+    reused = len(cases) - len(pending)
+    n = workers or os.cpu_count() or 1
+    executor = f"dask {scheduler}" if scheduler is not None else f"local pool of {min(n, max(1, len(pending)))}"
+    if progress:
+        sys.stderr.write(f"study: {len(cases)} cases, {reused} stored, {len(pending)} to compute on {executor}\n")
+    study = spec.as_dict()
+    todo = [c.as_dict() for c in pending]
+    bar = _Progress(len(cases), reused, n, progress)
+    if todo:
+        results = _dask(study, todo, scheduler) if scheduler is not None else _local(study, todo, min(n, len(todo)))
+        for record in results:
+            store.write(record)
+            stored[record["case"]] = record
+            bar.tick(record)
+    return StudyRun(
+        spec=spec,
+        out=Path(out),
+        records=[stored[c.number] for c in cases if c.number in stored],
+        computed=len(todo),
+        reused=reused,
+        wall_s=time.perf_counter() - start,
+        executor=executor,
+    )
