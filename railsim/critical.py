@@ -623,6 +623,7 @@ def hunting_branches(
     progress: bool = False,
     forcing_period: float | None = None,
     dt: float = 1e-4,
+    first: int | None = None,
 ) -> list[HuntingBranch]:
     """The distinct hunting cycles at ``speed`` [m/s] reached from the standard disturbances.
 
@@ -631,7 +632,8 @@ def hunting_branches(
     amplitude above ``min_amplitude`` [m] are kept, and two are the same
     when their frequencies agree within 10 % and their amplitudes within
     30 %.  With ``forcing_period`` (unsteady loads) the amplitudes are those
-    of the self-excited component (see :func:`settle`); ``dt`` is the RK4 step [s].
+    of the self-excited component (see :func:`settle`); ``dt`` is the RK4 step [s];
+    ``first`` tries only the first so many disturbances.
     """
     from railsim.equilibrium import equilibrium
 
@@ -640,7 +642,7 @@ def hunting_branches(
     try:
         model.params["V"] = speed
         x_eq = equilibrium(model)
-        for label, x0 in _disturbances(model, x_eq):
+        for label, x0 in _disturbances(model, x_eq)[:first]:
             try:
                 s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period, dt=dt)
             except NoHuntingError as exc:

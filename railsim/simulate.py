@@ -154,12 +154,10 @@ class SimulationResult:
 
     def save(self, path: str | Path) -> Path:
         """Write the result to NetCDF (written to a temporary file, then renamed)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        self.to_xarray().to_netcdf(tmp, engine="scipy")
-        tmp.replace(path)
-        return path
+        from railsim.atomic import atomic_write
+
+        data = self.to_xarray()
+        return atomic_write(path, lambda tmp: data.to_netcdf(tmp, engine="scipy"))
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:

@@ -11,7 +11,8 @@ it, the self-excited amplitudes along the way (Fig. 24) and, for comparison,
 the nonlinear critical speed under the steady loads alone.
 
 Method (the paper's, as for Fig. 8): the large-amplitude hunting state is
-established at the start speed from the standard disturbances, then the
+established at the start speed from the bogie-wide disturbance (the other
+standard disturbances when it decays), then the
 speed is stepped down, each step continuing from the last state, following
 the self-excited component — the residual of the synchronous average over
 whole forcing periods (:mod:`railsim.analysis.forced`) — until it dies out;
@@ -128,10 +129,11 @@ COLLAPSE = 0.3
 
 
 def _still_quasi_periodic(model, sample, reference: float | None, dt: float = 1e-4) -> bool:
-    """A longer look after a ``collapsed`` verdict: is the response from its last state still quasi-periodic,
-    with a self-excited wheelset component of at least :data:`COLLAPSE` times the previous speed's?"""
+    """A longer look after a ``collapsed`` verdict (10 s more, then 12 forcing periods classified): is the
+    response still quasi-periodic, with a self-excited wheelset component of at least :data:`COLLAPSE` times
+    the previous speed's?"""
     try:
-        cls, _ = response_at(model, sample.state, dt=dt)
+        cls, _ = response_at(model, sample.state, settle=10.0, periods=12, dt=dt)
     except NoHuntingError:
         return False
     wheelsets = [LATERAL.index(n) for n in LATERAL if n.startswith("y_w")]
@@ -182,7 +184,10 @@ def unsteady_critical_speed(
     saved = model.params["V"]
     notes: list[str] = []
     _log(progress, f"unsteady loads (f_a = {1 / P:g} Hz): hunting state at {3.6 * start:.1f} km/h")
-    branches = hunting_branches(model, start, forcing_period=P, progress=progress, dt=dt)
+    # the bogie-wide disturbance reaches the large-amplitude hunting; the others only when it does not
+    branches = hunting_branches(model, start, forcing_period=P, progress=progress, dt=dt, first=1)
+    if not branches:
+        branches = hunting_branches(model, start, forcing_period=P, progress=progress, dt=dt)
     if not branches:
         notes.append(f"no self-excited component at {3.6 * start:.0f} km/h from the standard disturbances")
         return UnsteadyCriticalSpeed(None, None, None, None, float("nan"), {}, None, start_speed=start, notes=notes)

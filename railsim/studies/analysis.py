@@ -28,15 +28,14 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import re
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from railsim.atomic import atomic_write
 from railsim.jsonout import strict
 
 __all__ = ["Factor", "LevelStats", "FactorAnalysis", "StudyAnalysis", "analyse"]
@@ -460,7 +459,7 @@ class StudyAnalysis:
             ``path``.
         """
         ds = self.to_xarray()
-        return _atomic_write(Path(path), lambda tmp: ds.to_netcdf(tmp, engine="scipy"))
+        return atomic_write(Path(path), lambda tmp: ds.to_netcdf(tmp, engine="scipy"))
 
     def write_csv(self, path: str | Path) -> Path:
         """Write one row per case to CSV, atomically.
@@ -499,7 +498,7 @@ class StudyAnalysis:
                         ]
                     )
 
-        return _atomic_write(Path(path), write)
+        return atomic_write(Path(path), write)
 
 
 def analyse(
@@ -664,17 +663,3 @@ def _netcdf_names(params: list[str]) -> list[str]:
     if len(set(out)) != len(out):
         raise ValueError(f"factor parameters {params} are not distinct (as NetCDF names: {out})")
     return out
-
-
-def _atomic_write(path: Path, write: Callable[[Path], object]) -> Path:
-    """Call ``write(tmp)`` on a temporary file next to ``path``, then rename it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path

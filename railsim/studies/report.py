@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from railsim.atomic import atomic_write
 from railsim.jsonout import dumps
 from railsim.studies.analysis import Factor, analyse
-from railsim.studies.store import atomic_write
 
 #: The case number of the nominal vehicle (every factor at its default value), computed beside the design.
 NOMINAL_CASE = 0

@@ -15,32 +15,14 @@ removed when a study opens the directory and are never read as results.
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
+from railsim.atomic import TMP_PREFIX, atomic_write
 from railsim.jsonout import dumps
 from railsim.studies.spec import StudyError, StudySpec
 
 CASES = "cases"
-TMP_PREFIX = ".tmp-"
-
-
-def atomic_write(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temporary file in the same directory, fsync, rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX + path.name + ".", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def case_path(out: Path, number: int) -> Path:
