@@ -802,6 +802,27 @@ def bench_contact(settings: Settings, rows: list[Row]) -> None:
             "profiles → contact points, roll, curvatures, Hertz, Kalker → cubic coefficients",
         )
     )
+    from railsim.contact import equivalent_conicity
+
+    g = contact_geometry(wheel, rail, y)
+    best_eq = np.inf
+    for _ in range(20):
+        t0 = time.perf_counter()
+        lam = equivalent_conicity(g.y, g.delta_r, 0.003, g.nominal_radius, g.contact_spacing)
+        best_eq = min(best_eq, time.perf_counter() - t0)
+    rows.append(
+        Row(
+            "EN 15302 equivalent conicity, one call on 2001 points",
+            best_eq,
+            "s",
+            best,
+            "the contact table it is read from",
+            None,
+            "≤ 5 ms",
+            best_eq <= 5e-3,
+            f"S1002/60E1 1:40 Δr(y), amplitude 3 mm: λ = {lam:.3f}; best of 20 (was a timed test)",
+        )
+    )
     # look-up cost: one model reading every channel (and the two first derivatives) of four wheelsets,
     # beside the same model without look-ups
     ys = sp.symbols("y1:5", real=True)

@@ -27,6 +27,21 @@ import time
 V_CASE = 550 / 3.6
 
 
+def _rate_row(figure: str, rate: float, plain: float, target: float, note: str) -> dict:
+    """A row of simulated seconds per wall second beside the plain C RK4 of the state."""
+    return dict(
+        figure=figure,
+        value=rate,
+        unit="sim s / wall s",
+        baseline=plain,
+        baseline_label="C RK4 of the state alone, same step",
+        ratio=rate / plain,
+        target=f"≥ {target:g} sim s / wall s",
+        met=bool(rate >= target),
+        note=note,
+    )
+
+
 def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     """Rows and checks of the unsteady-load benchmarks (see the module docstring)."""
     import railsim
@@ -47,18 +62,13 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     plain = span / (time.perf_counter() - t0)
 
     three = lyapunov_spectrum(model, x, t_end=span, dt=1e-4, k=3)
-    rate3 = span / three.wall_s
     rows.append(
-        dict(
-            figure="Lyapunov exponents k = 3 (vehicle, unsteady loads)",
-            value=rate3,
-            unit="sim s / wall s",
-            baseline=plain,
-            baseline_label="C RK4 of the state alone, same step",
-            ratio=rate3 / plain,
-            target="≥ 10 sim s / wall s",
-            met=bool(rate3 >= 10),
-            note=f"RK4 dt 1e-4 s, QR every {1e3 * three.renormalise:.1f} ms; each stage evaluates the sparse "
+        _rate_row(
+            "Lyapunov exponents k = 3 (vehicle, unsteady loads)",
+            span / three.wall_s,
+            plain,
+            10.0,
+            f"RK4 dt 1e-4 s, QR every {1e3 * three.renormalise:.1f} ms; each stage evaluates the sparse "
             "Jacobian (553 entries, about 5× the RHS), which sets the floor. Under steady loads 1e-4 s is accurate "
             "(2e-4 s moves the top exponent by 0.05 1/s); under the 1 Hz unsteady loads the exponents need 5e-5 s "
             "(1e-4 s, whole steps per forcing period, phase-locks the hunting: top exponent -0.08), which halves "
@@ -67,18 +77,13 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     )
     full_span = 0.3 if quick else 1.0
     full = lyapunov_spectrum(model, x, t_end=full_span, dt=1e-4)
-    rate_full = full_span / full.wall_s
     rows.append(
-        dict(
-            figure="Lyapunov spectrum, all 58 directions (vehicle, unsteady loads)",
-            value=rate_full,
-            unit="sim s / wall s",
-            baseline=plain,
-            baseline_label="C RK4 of the state alone, same step",
-            ratio=rate_full / plain,
-            target="≥ 0.5 sim s / wall s",
-            met=bool(rate_full >= 0.5),
-            note=f"{full.exponents.size} exponents, QR every {1e3 * full.renormalise:.1f} ms",
+        _rate_row(
+            "Lyapunov spectrum, all 58 directions (vehicle, unsteady loads)",
+            full_span / full.wall_s,
+            plain,
+            0.5,
+            f"{full.exponents.size} exponents, QR every {1e3 * full.renormalise:.1f} ms",
         )
     )
     expected = trace_mean(model, x, t0=0.0, t1=full_span, dt=1e-4)

@@ -65,8 +65,9 @@ def cmd_study(args) -> int:
             only=only,
             progress=not args.quiet,
         )
-        records = sorted(StudyStore(args.out).records().values(), key=lambda r: r["case"])
-        out = render_report(args.out, StudyStore(args.out).meta, records)
+        store = StudyStore(args.out)
+        records = sorted(store.records().values(), key=lambda r: r["case"])
+        out = render_report(args.out, store.meta, records)
         out.update({"computed": run.computed, "reused": run.reused, "wall_s": run.wall_s, "executor": run.executor})
     if args.json:
         print_json(out)

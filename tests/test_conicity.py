@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -307,13 +306,3 @@ def test_conicity_curve_matches_single_calls() -> None:
     assert curve.shape == amps.shape
     for idx, a in np.ndenumerate(amps):
         assert curve[idx] == equivalent_conicity(Y, dr, float(a), R0, E)
-
-
-def test_single_call_within_5_ms_for_2001_points() -> None:
-    for dr in (cubic_delta_r(Y, LAM, KAPPA), cubic_delta_r(Y, LAM, KAPPA, 4e-5)):
-        best = math.inf
-        for _ in range(20):
-            t0 = time.perf_counter()
-            equivalent_conicity(Y, dr, 0.009, R0, E)
-            best = min(best, time.perf_counter() - t0)
-        assert best < 5e-3

@@ -21,7 +21,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from railsim.studies.responses import run_case
@@ -40,12 +40,13 @@ class StudyRun:
     reused: int
     wall_s: float = 0.0
     executor: str = ""
-    notes: list[str] = field(default_factory=list)
 
 
 class _Progress:
-    def __init__(self, total: int, reused: int, workers: int, enabled: bool) -> None:
-        self.total, self.done, self.workers, self.enabled = total, reused, max(1, workers), enabled
+    """Cases done out of total, and the ETA from the throughput so far (which already counts the workers)."""
+
+    def __init__(self, total: int, reused: int, enabled: bool) -> None:
+        self.total, self.done, self.enabled = total, reused, enabled
         self.start = time.perf_counter()
         self.computed = 0
 
@@ -152,7 +153,7 @@ def run_study(
         sys.stderr.write(f"study: {len(cases)} cases, {reused} stored, {len(pending)} to compute on {executor}\n")
     study = spec.as_dict()
     todo = [c.as_dict() for c in pending]
-    bar = _Progress(len(cases), reused, n, progress)
+    bar = _Progress(len(cases), reused, progress)
     if todo:
         results = _dask(study, todo, scheduler) if scheduler is not None else _local(study, todo, min(n, len(todo)))
         for record in results:
