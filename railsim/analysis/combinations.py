@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.signal import find_peaks
 
-from railsim.analysis.signals import spectrum
+from railsim.analysis.signals import hann_coefficients, spectrum
 
 #: Peaks closer than this many FFT bins to a larger one are taken as part of it: the Hann main lobe spans
 #: ±2 bins and its first two side lobes (at 2.5 and 3.5 bins, −32 and −42 dB) would pass a 1 % threshold.
@@ -121,16 +121,11 @@ class _Dtft:
         self.t, self.y = _uniform(t, signal)
         self.dt = (self.t[-1] - self.t[0]) / (self.t.size - 1)
         self.df = 1.0 / (self.t.size * self.dt)  # the rfft bin width
-        w = np.hanning(self.t.size)
-        self.yw = (self.y - self.y.mean()) * w
-        self.gain = 0.5 * w.sum()  # a cosine of amplitude A gives |S| = A * gain
-        self.tau = self.t - self.t[0]
         self.freqs, self.amp = spectrum(self.t, self.y)
 
     def coefficient(self, f: float) -> complex:
         """A·e^{iα} of the component at f [Hz], phase referred to t = 0."""
-        s = np.dot(self.yw, np.exp(-2j * np.pi * f * self.tau))
-        return complex(s * np.exp(-2j * np.pi * f * self.t[0]) / self.gain)
+        return complex(hann_coefficients(self.t, self.y, f))
 
     def refine(self, k: int) -> tuple[float, float, float]:
         """Maximise the amplitude over ±1 bin around bin k: (frequency [Hz], amplitude, phase [rad])."""

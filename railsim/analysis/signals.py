@@ -47,6 +47,22 @@ def spectrum(t: np.ndarray, signal: np.ndarray, *, window: str = "hann") -> tupl
     return np.fft.rfftfreq(y.size, d=dt), amp
 
 
+def hann_coefficients(t: np.ndarray, X: np.ndarray, f: float) -> np.ndarray:
+    """A·e^{iα} of the component at ``f`` [Hz] of every column of X (or of a 1-D signal).
+
+    The Hann-weighted discrete-time Fourier transform with the mean removed,
+    normalised by the window's coherent gain so that A cos(2π f t + α) gives
+    A·e^{iα}; the phase is referred to t = 0 (as :func:`harmonics`).  Used by
+    the combination peaks and the vibration forms alike.
+    """
+    t = np.asarray(t, dtype=float)
+    X = np.asarray(X, dtype=float)
+    w = np.hanning(t.size)
+    Y = (X - X.mean(axis=0)) * (w[:, None] if X.ndim == 2 else w)
+    s = np.exp(-2j * np.pi * f * (t - t[0])) @ Y
+    return s * np.exp(-2j * np.pi * f * t[0]) / (0.5 * w.sum())
+
+
 def harmonics(t: np.ndarray, signal: np.ndarray, freqs) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes and phases of the components at ``freqs`` by linear least squares.
 

@@ -41,7 +41,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from railsim.analysis.combinations import combination_peaks, peak_frequency
-from railsim.analysis.signals import harmonics, spectrum
+from railsim.analysis.signals import hann_coefficients, harmonics, spectrum
 
 #: The paper's 17 DOFs in its numbering (Sect. 3.3): 1–4 wheelset lateral displacements, 5–6 frame lateral
 #: displacements, 7 car-body lateral displacement (translations); 8–11 wheelset yaw angles, 12–13 frame roll,
@@ -339,7 +339,7 @@ def vibration_form(
     if not 0.0 < f <= nyquist:
         raise ValueError(f"frequency {f} Hz outside (0, {nyquist:g}] Hz")
     if method == "hann":
-        c = _hann_coefficients(t, X, f)
+        c = hann_coefficients(t, X, f)
         amp, ph = np.abs(c), np.angle(c)
     elif method == "lstsq":
         freqs = [f, *[float(g) for g in also]]
@@ -376,15 +376,6 @@ def _samples(t, data, names, window) -> tuple[np.ndarray, np.ndarray]:
     if not dt > 0 or np.max(np.abs(np.diff(tt) - dt)) > 1e-6 * dt:
         raise ValueError("t must be uniformly sampled and increasing; resample first")
     return tt, X
-
-
-def _hann_coefficients(t: np.ndarray, X: np.ndarray, f: float) -> np.ndarray:
-    """A e^{iα} of every column at f [Hz]: Hann-weighted transform, mean removed, phase referred to t = 0."""
-    w = np.hanning(t.size)
-    Y = (X - X.mean(axis=0)) * w[:, None]
-    tau = t - t[0]
-    s = np.exp(-2j * np.pi * f * tau) @ Y
-    return s * np.exp(-2j * np.pi * f * t[0]) / (0.5 * w.sum())
 
 
 def modal_assurance(a: VibrationForm, b: VibrationForm, group: str | None = None) -> float:
