@@ -8,10 +8,14 @@ cache keyed by the fingerprint of the symbolic system, the code-generation
 options, the compiler flags and the tool versions.  An unchanged model is
 never recompiled; an edited one never loads stale code.
 
-The cache lives in ``$RAILSIM_CACHE`` or ``~/.cache/railsim``.  Builds go to a
-temporary directory that is renamed into place, so an interrupted build
-leaves nothing half-written behind.  Compiler errors are raised with the
-compiler's own output, never swallowed.
+The cache lives in ``$RAILSIM_CACHE`` or ``~/.cache/railsim`` (or, when that
+is not writable, in ``<tmp>/railsim-cache-<uid>``).  Builds go to a temporary
+directory that is renamed into place, so an interrupted build leaves nothing
+half-written behind; temporary directories of killed builds are removed
+after an hour.  Each entry holds a ``MANIFEST`` (its key and the SHA-256 of
+its shared library, written last); an entry without a valid one, or whose
+module does not import, is rebuilt with a notice on stderr.  Compiler
+errors are raised with the compiler's own output, never swallowed.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import sys
 import sysconfig
 import tempfile
 import time
+from collections.abc import Callable
 from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +51,10 @@ CODEGEN_VERSION = "1"
 
 class BuildError(RuntimeError):
     """Compilation of a generated model failed (message holds the compiler output)."""
+
+
+class StaleModelError(BuildError):
+    """``generated/`` does not match what it was generated from: run ``make generate``."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +105,11 @@ def cache_root() -> Path:
     """Directory of the compiled-model cache."""
     env = os.environ.get("RAILSIM_CACHE")
     return Path(env) if env else Path.home() / ".cache" / "railsim"
+
+
+def fallback_cache_root() -> Path:
+    """Per-user cache used when :func:`cache_root` is not writable."""
+    return Path(tempfile.gettempdir()) / f"railsim-cache-{os.getuid()}"
 
 
 def count_tables(system: ExplicitSystem) -> tuple[int, int]:
@@ -243,37 +257,280 @@ def cached_build(
     )
 
 
+#: The file of a cache entry that records its key and the SHA-256 of its
+#: shared library, one ``key <key>`` and one ``file <name> <sha256>`` line.
+#: It is written last, so an entry without it is incomplete.
+MANIFEST = "MANIFEST"
+
+#: Temporary build directories (``._rsm_*-*``) untouched for longer than this
+#: are left over from a killed build and removed; a younger one may belong
+#: to a build running in another process.
+STALE_TEMP_SECONDS = 3600.0
+
+_EXT_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
+_ABSENT = "absent"
+
 _LOADED: dict[Path, ModuleType] = {}
+#: Shared libraries whose SHA-256 matched their manifest in this process,
+#: with the (device, inode, size, mtime) they had then: hashed once per path.
+_VERIFIED: dict[Path, tuple[int, int, int, int]] = {}
+_NOTICES: set[str] = set()
 
 
-def build_from_key(key: str, name: str, emit, verbose: bool = False) -> tuple[ModuleType, Path]:
-    """Load the cached module for ``key`` or create it with ``emit(dir, module)``."""
+def build_from_key(
+    key: str, name: str, emit: Callable[[Path, str], EmittedModel], verbose: bool = False
+) -> tuple[ModuleType, Path]:
+    """Load the cached module for ``key`` or create it with ``emit(dir, module)``.
+
+    Parameters
+    ----------
+    key : str
+        Cache key (hex digest) of everything the compiled module depends on.
+    name : str
+        Model name (part of the module and entry names).
+    emit : callable
+        ``emit(directory, module)`` writes the sources into ``directory`` and
+        returns their :class:`EmittedModel`.
+    verbose : bool
+        Report compilations on stderr.
+
+    Returns
+    -------
+    module : ModuleType
+        The loaded extension.
+    entry : Path
+        Its cache entry directory.
+
+    Notes
+    -----
+    An entry is used only when its manifest records ``key`` and the SHA-256
+    of its shared library.  A damaged entry (no manifest, another key, a
+    missing, truncated or overwritten library) is rebuilt with a one-line
+    notice on stderr, and so is, once, an entry whose module does not
+    import; when the rebuilt one does not import either, :class:`BuildError`
+    is raised.  A cache root that is not writable is replaced by
+    :func:`fallback_cache_root` (with a notice).
+    """
     module = f"_rsm_{name}_{key[:16]}"
-    root = cache_root()
-    final = root / module
-    ext_suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    so = final / f"{module}{ext_suffix}"
-    if so in _LOADED:
-        return _LOADED[so], final
-    if not so.exists():
-        root.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{module}-", dir=root))
+    so_name = module + _EXT_SUFFIX
+    for root in (cache_root(), fallback_cache_root()):
+        if root / module / so_name in _LOADED:
+            return _LOADED[root / module / so_name], root / module
+    entry = _usable_entry(key, module, emit, verbose)
+    try:
+        mod = load_extension(entry / so_name, module)
+    except (ImportError, OSError) as exc:
+        _notice(f"modelgen: cache entry {entry} is damaged (its module does not load: {_one_line(exc)}); rebuilding")
+        _remove_entry(entry)
+        entry = _usable_entry(key, module, emit, verbose, avoid=entry)
         try:
+            mod = load_extension(entry / so_name, module)
+        except (ImportError, OSError) as again:
+            raise BuildError(
+                f"{entry / so_name}: the rebuilt module does not load either ({_one_line(again)}); "
+                "check the C compiler and the Python installation"
+            ) from again
+    _LOADED[entry / so_name] = mod
+    return mod, entry
+
+
+def _usable_entry(
+    key: str, module: str, emit: Callable[[Path, str], EmittedModel], verbose: bool, avoid: Path | None = None
+) -> Path:
+    """The cache entry of ``key``: a valid one, or one built now (never ``avoid``, which did not load)."""
+    root = cache_root()
+    entry = root / module
+    if entry != avoid and _entry_is_valid(entry, key):
+        return entry
+    build_root = _writable_root(root)
+    if build_root != root:
+        entry = build_root / module
+        if entry != avoid and _entry_is_valid(entry, key):
+            return entry
+    _build_entry(entry, key, emit, verbose)
+    return entry
+
+
+def _entry_is_valid(entry: Path, key: str) -> bool:
+    """Whether ``entry`` is a complete cache entry of ``key``; a damaged one is reported on stderr."""
+    problem = _entry_problem(entry, key)
+    if problem is not None and problem != _ABSENT:
+        _notice(f"modelgen: cache entry {entry} is damaged ({problem}); rebuilding")
+    return problem is None
+
+
+def _entry_problem(entry: Path, key: str) -> str | None:
+    """What is wrong with cache entry ``entry`` for ``key`` (None: nothing; ``_ABSENT``: there is none).
+
+    The shared library is hashed once per process and path, unless it has
+    changed since (another device, inode, size or modification time).
+    """
+    if not entry.exists() and not entry.is_symlink():
+        return _ABSENT
+    if not entry.is_dir():
+        return "not a directory"
+    so = entry / f"{entry.name}{_EXT_SUFFIX}"
+    try:
+        lines = (entry / MANIFEST).read_text().splitlines()
+    except FileNotFoundError:
+        return f"no {MANIFEST}: an interrupted build or one by an older modelgen"
+    except (OSError, UnicodeDecodeError) as exc:
+        return f"unreadable {MANIFEST}: {_one_line(exc)}"
+    recorded_key = digest = None
+    for line in lines:
+        parts = line.split()
+        if len(parts) == 2 and parts[0] == "key":
+            recorded_key = parts[1]
+        elif len(parts) == 3 and parts[0] == "file" and parts[1] == so.name:
+            digest = parts[2]
+    if recorded_key != key:
+        return f"its {MANIFEST} is for another key"
+    if digest is None:
+        return f"its {MANIFEST} does not list {so.name}"
+    try:
+        st = so.stat()
+    except FileNotFoundError:
+        return f"{so.name} is missing"
+    signature = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+    if _VERIFIED.get(so) == signature:
+        return None
+    if _sha256_file(so) != digest:
+        return f"{so.name} does not match the SHA-256 in its {MANIFEST}: truncated or overwritten"
+    _VERIFIED[so] = signature
+    return None
+
+
+def _build_entry(entry: Path, key: str, emit: Callable[[Path, str], EmittedModel], verbose: bool) -> None:
+    """Compile the module of ``entry`` in a temporary directory and rename that into place."""
+    module = entry.name
+    root = entry.parent
+    _remove_stale_temps(root, verbose)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{module}-", dir=root))
+    try:
+        if verbose:
+            print(f"modelgen: compiling {module} into {entry}", file=sys.stderr)
+        emitted = emit(tmp, module)
+        built = compile_extension(emitted.pyx_file, module, tmp / "build")
+        so = tmp / f"{module}{_EXT_SUFFIX}"
+        shutil.copy2(built, so)
+        shutil.rmtree(tmp / "build", ignore_errors=True)
+        _write_manifest(tmp, key, so)
+        _install(tmp, entry, key)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _write_manifest(directory: Path, key: str, so: Path) -> None:
+    """Write ``MANIFEST`` atomically (a temporary file replaced into place)."""
+    tmp = directory / f"{MANIFEST}.tmp"
+    tmp.write_text(f"key {key}\nfile {so.name} {_sha256_file(so)}\n")
+    os.replace(tmp, directory / MANIFEST)
+
+
+def _install(tmp: Path, entry: Path, key: str) -> None:
+    """Rename the finished build ``tmp`` to ``entry``, replacing an incomplete entry.
+
+    When another process built the same key meanwhile, its entry is kept.
+    """
+    try:
+        tmp.rename(entry)
+    except OSError:
+        if _entry_problem(entry, key) is None:
+            return  # a concurrent build of the same key finished first: use its entry
+        _remove_entry(entry)
+        try:
+            tmp.rename(entry)
+        except OSError as exc:
+            if _entry_problem(entry, key) is None:
+                return
+            raise BuildError(f"cannot move the new build into {entry}: {_one_line(exc)}") from exc
+    so = entry / f"{entry.name}{_EXT_SUFFIX}"
+    st = so.stat()
+    _VERIFIED[so] = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)  # hashed for the manifest just now
+
+
+def _writable_root(root: Path) -> Path:
+    """``root`` when a build can be written there, else :func:`fallback_cache_root` (with a notice)."""
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        if os.access(root, os.W_OK | os.X_OK):
+            return root
+        reason = "permission denied"
+    except OSError as exc:
+        reason = _one_line(exc)
+    fallback = fallback_cache_root()
+    advice = "set RAILSIM_CACHE to a writable directory"
+    if fallback == root:
+        raise BuildError(f"the cache {root} is not writable ({reason}); {advice}")
+    try:
+        fallback.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = fallback.lstat()
+    except OSError as exc:
+        raise BuildError(
+            f"the cache {root} is not writable ({reason}) and neither is {fallback} ({_one_line(exc)}); {advice}"
+        ) from exc
+    if not fallback.is_dir() or fallback.is_symlink() or st.st_uid != os.getuid() or st.st_mode & 0o022:
+        raise BuildError(
+            f"the cache {root} is not writable ({reason}) and {fallback} is not a private directory of yours; {advice}"
+        )
+    _notice(f"modelgen: cache {root} is not writable ({reason}); using {fallback}", once=True)
+    return fallback
+
+
+def _remove_stale_temps(root: Path, verbose: bool = False, max_age: float = STALE_TEMP_SECONDS) -> None:
+    """Remove the temporary build directories of ``root`` untouched for ``max_age`` seconds."""
+    cutoff = time.time() - max_age
+    for d in root.glob("._rsm_*-*"):
+        try:
+            stale = d.is_dir() and not d.is_symlink() and _last_modified(d) < cutoff
+        except OSError:  # removed meanwhile
+            continue
+        if stale:
             if verbose:
-                print(f"modelgen: compiling {name} into {final}", file=sys.stderr)
-            emitted = emit(tmp, module)
-            built = compile_extension(emitted.pyx_file, module, tmp / "build")
-            shutil.copy2(built, tmp / so.name)
-            (tmp / "KEY").write_text(key + "\n")
-            shutil.rmtree(tmp / "build", ignore_errors=True)
+                print(f"modelgen: removing {d}, left over from an interrupted build", file=sys.stderr)
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _last_modified(directory: Path) -> float:
+    """Latest modification time of ``directory`` and of anything in it."""
+    newest = directory.lstat().st_mtime
+    for dirpath, dirnames, filenames in os.walk(directory):
+        for n in dirnames + filenames:
             try:
-                tmp.rename(final)
-            except OSError:
-                if not so.exists():  # lost a race with nobody: real error
-                    raise
-        finally:
-            if tmp.exists():
-                shutil.rmtree(tmp, ignore_errors=True)
-    mod = load_extension(so, module)
-    _LOADED[so] = mod
-    return mod, final
+                newest = max(newest, os.lstat(os.path.join(dirpath, n)).st_mtime)
+            except OSError:  # removed meanwhile
+                pass
+    return newest
+
+
+def _remove_entry(entry: Path) -> None:
+    """Remove a cache entry, as far as permissions allow."""
+    if entry.is_dir() and not entry.is_symlink():
+        shutil.rmtree(entry, ignore_errors=True)
+    else:
+        try:
+            entry.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+def _sha256_file(path: Path) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def _notice(message: str, once: bool = False) -> None:
+    """Print a one-line notice on stderr (with ``once``: at most once per process)."""
+    if once:
+        if message in _NOTICES:
+            return
+        _NOTICES.add(message)
+    print(message, file=sys.stderr)
+
+
+def _one_line(exc: BaseException) -> str:
+    """The first line of an exception's message (its type name when empty)."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

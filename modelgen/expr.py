@@ -52,12 +52,33 @@ Error messages are a single line of the form
 ``<where>: <reason> at column <n> in '<text>'``; columns are 1-based
 character offsets into the whole text (newlines count as one character).
 
-Besides syntax, the parser refuses a few inputs that would make SymPy do
-unbounded work or produce undefined values: nesting deeper than
-``MAX_NESTING`` levels, exact powers whose exponent numerator exceeds
-``MAX_EXACT_EXPONENT`` or whose exact result would exceed
-``MAX_EXACT_POWER_BITS`` bits, division by an exact zero, and results that
-contain ``zoo`` or ``nan``.
+Besides syntax, the parser refuses inputs that would make SymPy (or the C
+code generated from the result) do unbounded work, or that produce values a
+double cannot hold.  Each limit has its own message:
+
+* text longer than ``MAX_LENGTH`` characters, more than ``MAX_TOKENS``
+  tokens, nesting deeper than ``MAX_NESTING`` levels;
+* a number literal that is not a finite, non-underflowing double
+  (``1e999999999``);
+* a power of a non-constant base whose exact exponent has a numerator above
+  ``MAX_EXPONENT`` -- also when it arises by combination, as in
+  ``(x^64)^64`` or ``x*x*...*x`` (the C printer writes integer powers as
+  products, so ``x^100000000`` would be a gigabyte of C);
+* exact powers of numbers whose exponent numerator exceeds
+  ``MAX_EXACT_EXPONENT`` or whose exact result would exceed
+  ``MAX_EXACT_POWER_BITS`` bits;
+* a constant (sub)expression whose value is not a finite real double
+  (``exp(1000)``, ``2^2000``, ``sqrt(-1)``), checked as the expression is
+  built, so that SymPy never has to evaluate a gigantic number such as
+  ``exp(exp(exp(10.0)))``;
+* division by an exact zero, and results that contain ``zoo`` or ``nan``;
+* a result with more than ``MAX_NODES`` nodes, deeper than
+  ``MAX_TREE_DEPTH``, or whose derivative (the Jacobian needs it) could
+  have more than ``MAX_DERIVATIVE_NODES`` nodes, as for a product of
+  hundreds of variable factors; an integer above ``2^63 - 1``, which the C
+  printer would write as a literal the compiler truncates
+  (:func:`check_expression`, which also checks SymPy expressions that do
+  not come from text).
 
 Examples
 --------
@@ -72,8 +93,10 @@ Examples
 from __future__ import annotations
 
 import inspect
+import math
 import re
 import reprlib
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -84,19 +107,50 @@ __all__ = [
     "DEFAULT_FUNCTIONS",
     "MAX_EXACT_EXPONENT",
     "MAX_EXACT_POWER_BITS",
+    "MAX_EXPONENT",
+    "MAX_DERIVATIVE_NODES",
+    "MAX_LENGTH",
     "MAX_NESTING",
+    "MAX_NODES",
+    "MAX_TOKENS",
+    "MAX_TREE_DEPTH",
     "ExpressionError",
+    "check_expression",
     "free_names",
+    "numeric_value",
     "parse_expression",
+    "short_text",
 ]
 
+#: Maximum length of an expression text, in characters.
+MAX_LENGTH: int = 10_000
+#: Maximum number of tokens of an expression text.
+MAX_TOKENS: int = 5_000
 #: Maximum nesting of parentheses, calls, unary signs and powers.
 MAX_NESTING: int = 64
+#: Largest ``|numerator|`` of an exact exponent of a non-constant base,
+#: including combined powers such as ``(x^8)^8``.
+MAX_EXPONENT: int = 64
+#: Maximum number of nodes of a SymPy expression tree.
+MAX_NODES: int = 10_000
+#: Maximum depth of a SymPy expression tree.
+MAX_TREE_DEPTH: int = 200
+#: Maximum estimated nodes of the derivative of an expression (the Jacobian
+#: differentiates every right-hand side; a product of n variable factors has
+#: a derivative of n products).
+MAX_DERIVATIVE_NODES: int = 100_000
 #: Largest ``|numerator|`` accepted for an exact (Integer/Rational) exponent.
 MAX_EXACT_EXPONENT: int = 10_000
 #: Largest estimated size, in bits, of an exact power of a rational number.
 MAX_EXACT_POWER_BITS: int = 10_000
 
+#: Largest finite double; constants beyond it are rejected.
+_DOUBLE_MAX = sys.float_info.max
+#: Exact numbers (numerator or denominator) of more bits do not fit a double.
+_DOUBLE_BITS = 1024
+#: The C printer writes integers of 2^53 and more as integer literals: beyond
+#: 64 bits the compiler would truncate them (with only a warning).
+_C_INTEGER_MAX = 2**63 - 1
 _MAX_SHOWN_TEXT = 160
 _MAX_SHOWN_TOKEN = 40
 _WHITESPACE = frozenset(" \t\n\r\f\v")
@@ -396,8 +450,15 @@ def _tokenize(text: str, where: str) -> list[_Token]:
     Raises
     ------
     ExpressionError
-        On any character that is not part of the grammar.
+        On any character that is not part of the grammar, a text longer than
+        ``MAX_LENGTH`` characters or more than ``MAX_TOKENS`` tokens.
     """
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(
+            f"expression is longer than {MAX_LENGTH} characters ({len(text)})",
+            where=where,
+            text=text,
+        )
     tokens: list[_Token] = []
     i = 0
     n = len(text)
@@ -407,6 +468,13 @@ def _tokenize(text: str, where: str) -> list[_Token]:
         if char in _WHITESPACE:
             i += 1
             continue
+        if len(tokens) >= MAX_TOKENS:
+            raise ExpressionError(
+                f"expression has more than {MAX_TOKENS} tokens",
+                where=where,
+                text=text,
+                column=column,
+            )
         if char == "." and tokens and tokens[-1].kind in ("name", "rparen"):
             raise ExpressionError(
                 "unexpected character '.' (attribute access is not allowed)",
@@ -716,6 +784,268 @@ def _to_expr(value: object, what: str) -> sympy.Expr:
     raise TypeError(f"{what} has type {type(value).__name__}, expected a sympy expression, int or float")
 
 
+def _token_of(node: _Node) -> _Token:
+    """The token an error about `node` points at."""
+    if isinstance(node, _Chain):
+        return node.rest[0][0]
+    return node.token
+
+
+_UNDEFINED = (sympy.nan, sympy.zoo, sympy.oo, -sympy.oo)
+
+
+def short_text(value: sympy.Basic, width: int = _MAX_SHOWN_TOKEN) -> str:
+    """A quoted one-line text of a SymPy expression for messages, made without evaluating it.
+
+    ``str()`` of a SymPy sum orders its terms numerically, which evaluates
+    constants: for an unevaluated ``exp(exp(exp(100)))`` that never ends.
+    This renders the tree as it is and stops after `width` characters.
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        Any SymPy object.
+    width : int, optional
+        Length after which the text is cut with ``...``.
+
+    Returns
+    -------
+    str
+        E.g. ``"'x**4096'"`` or ``"'exp(exp(exp(100)))'"``.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> print(short_text(sympy.Symbol("x") ** 65))
+    'x**65'
+    """
+    parts: list[str] = []
+    size = 0
+
+    def put(text: str) -> None:
+        nonlocal size
+        if size <= width:
+            parts.append(text)
+            size += len(text)
+
+    def walk(node: sympy.Basic, top: bool) -> None:
+        if size > width:
+            return
+        if isinstance(node, sympy.Rational):
+            bits = max(abs(node.p).bit_length(), node.q.bit_length())
+            text = str(node) if bits <= 4 * _DOUBLE_BITS else f"<number of {bits} bits>"
+            put(text if top or node.q == 1 else f"({text})")
+        elif not node.args:
+            put(str(node))
+        elif isinstance(node, sympy.Add | sympy.Mul | sympy.Pow):
+            operator = {sympy.Add: " + ", sympy.Mul: "*", sympy.Pow: "**"}[type(node)]
+            if not top:
+                put("(")
+            for i, arg in enumerate(node.args):
+                if i:
+                    put(operator)
+                walk(arg, False)
+            if not top:
+                put(")")
+        else:
+            put(type(node).__name__ + "(")
+            for i, arg in enumerate(node.args):
+                if i:
+                    put(", ")
+                walk(arg, True)
+            put(")")
+
+    walk(value, True)
+    text = "".join(parts)
+    return repr(text) if len(text) <= width else repr(text[: width - 3]) + "..."
+
+
+def _number_problem(value: sympy.Basic) -> str | None:
+    """Why a SymPy number does not fit a double (``None`` if it does or is no number).
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        Any SymPy object.
+
+    Returns
+    -------
+    str or None
+        A reason such as ``"number 2^2000... is too large for a double"``.
+    """
+    if value in _UNDEFINED:
+        return f"expression evaluates to an undefined value ({value})"
+    if isinstance(value, sympy.Rational):
+        bits = max(abs(value.p).bit_length(), value.q.bit_length())
+        shown = short_text(value) if bits <= 4 * _DOUBLE_BITS else f"of {bits} bits"
+        if abs(value.p).bit_length() > _DOUBLE_BITS:
+            return f"number {shown} is too large for a double"
+        if value.q.bit_length() > _DOUBLE_BITS:
+            return f"number {shown} is too small for a double (it would be 0)"
+    elif isinstance(value, sympy.Float):
+        number = float(value)
+        if not math.isfinite(number) or abs(number) > _DOUBLE_MAX:
+            return f"number {short_text(value)} is too large for a double"
+    elif value is sympy.I:
+        return "expression has the imaginary unit I (values must be real)"
+    return None
+
+
+def _power_problem(value: sympy.Basic) -> str | None:
+    """Why a power of a variable is too large (``None`` if it is not, or is no power).
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        Any SymPy object.
+
+    Returns
+    -------
+    str or None
+        A reason naming the power, e.g. ``"power 'x**4096' has exponent 4096 (limit 64)"``.
+    """
+    if isinstance(value, sympy.Pow):
+        base, exponent = value.args
+        if isinstance(exponent, sympy.Rational) and abs(exponent.p) > MAX_EXPONENT and base.free_symbols:
+            return f"power {short_text(value)} has exponent {exponent} (limit {MAX_EXPONENT})"
+    return None
+
+
+def _exact_bits(value: sympy.Basic) -> float | None:
+    """Estimated bits of the exact rationals SymPy makes when it evaluates a constant.
+
+    An unevaluated ``Pow(1/2, 10**9)`` has a tiny float value but an exact
+    value of a billion bits; sums and products of rationals add their sizes.
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        A constant expression.
+
+    Returns
+    -------
+    float or None
+        The estimate for `value` (0 for what stays symbolic or is a float),
+        or ``None`` if it, or a part of it, needs more than 1024 bits.
+    """
+    if isinstance(value, sympy.Rational):
+        bits: float = max(abs(value.p).bit_length(), value.q.bit_length())
+    elif isinstance(value, sympy.Add | sympy.Mul):
+        parts = [_exact_bits(arg) for arg in value.args]
+        if any(part is None for part in parts):
+            return None
+        bits = math.fsum(parts)  # type: ignore[arg-type]
+    elif isinstance(value, sympy.Pow):
+        base, exponent = value.args
+        inner = _exact_bits(base)
+        if inner is None:
+            return None
+        trivial = isinstance(base, sympy.Rational) and base in (0, 1, -1)
+        if isinstance(exponent, sympy.Rational) and not trivial:
+            bits = abs(exponent.p) / exponent.q * inner
+        else:
+            bits = inner if _exact_bits(exponent) is not None else math.inf
+    else:
+        if any(_exact_bits(arg) is None for arg in value.args):
+            return None
+        bits = 0.0
+    return None if bits > _DOUBLE_BITS else bits
+
+
+class _NoValue(Exception):
+    """A symbol without a value or a construct :func:`numeric_value` cannot evaluate."""
+
+
+_FLOAT_FUNCTIONS: dict[type, Callable[..., float]] = {
+    sympy.sin: math.sin,
+    sympy.cos: math.cos,
+    sympy.tan: math.tan,
+    sympy.asin: math.asin,
+    sympy.acos: math.acos,
+    sympy.atan: math.atan,
+    sympy.atan2: math.atan2,
+    sympy.sinh: math.sinh,
+    sympy.cosh: math.cosh,
+    sympy.tanh: math.tanh,
+    sympy.exp: math.exp,
+    sympy.log: math.log,
+    sympy.Abs: abs,
+    sympy.sign: lambda v: math.copysign(1.0, v) if v != 0 else v,
+    sympy.Min: min,
+    sympy.Max: max,
+}
+
+
+def _float_of(value: sympy.Basic, values: Mapping[sympy.Symbol, float]) -> float:
+    """Float value of `value` by plain floating-point arithmetic (see :func:`numeric_value`)."""
+    if isinstance(value, sympy.Symbol):
+        if value in values:
+            return float(values[value])
+        raise _NoValue
+    if value in (sympy.nan, sympy.zoo) or value is sympy.I:
+        return math.nan
+    if isinstance(value, sympy.Integer):
+        return float(int(value))
+    if isinstance(value, sympy.Rational):
+        return value.p / value.q
+    if isinstance(value, sympy.Number | sympy.NumberSymbol):
+        return float(value)
+    args = [_float_of(arg, values) for arg in value.args]
+    if any(math.isnan(arg) for arg in args):
+        return math.nan
+    if isinstance(value, sympy.Add):
+        return math.fsum(args)
+    if isinstance(value, sympy.Mul):
+        return math.prod(args)
+    if isinstance(value, sympy.Pow):
+        return math.pow(args[0], args[1])
+    function = _FLOAT_FUNCTIONS.get(type(value))
+    if function is None:
+        raise _NoValue
+    return float(function(*args))
+
+
+def numeric_value(value: sympy.Basic, values: Mapping[sympy.Symbol, float] | None = None) -> float | None:
+    """Value of a SymPy expression as a double, by plain floating-point arithmetic.
+
+    SymPy's own numerical evaluation is not used: it would happily compute
+    ``exp(exp(exp(10)))`` to the last digit.  Here every operation is a
+    Python float operation, so the cost is one step per node.
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        An expression of numbers, ``pi``, ``E``, ``+ * ^`` and the functions
+        of :data:`DEFAULT_FUNCTIONS`.
+    values : Mapping[sympy.Symbol, float] or None, optional
+        Values of the symbols in `value`.
+
+    Returns
+    -------
+    float or None
+        The value; ``inf`` on overflow, ``nan`` for undefined or complex
+        results (``sqrt(-1)``, ``log(0)``); ``None`` when a symbol has no
+        value or a construct is not supported.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> x = sympy.Symbol("x")
+    >>> numeric_value(2*x + sympy.pi, {x: 1.0})
+    5.141592653589793
+    >>> numeric_value(sympy.exp(1000))
+    inf
+    """
+    try:
+        return _float_of(value, values or {})
+    except OverflowError:
+        return math.inf
+    except (ValueError, ZeroDivisionError, TypeError):
+        return math.nan
+    except (_NoValue, RecursionError):
+        return None
+
+
 class _Evaluator:
     """Turn a syntax tree into a SymPy expression.
 
@@ -752,6 +1082,11 @@ class _Evaluator:
         sympy.Expr
             The corresponding SymPy expression.
         """
+        result = self._evaluate(node)
+        self._check_value(result, _token_of(node))
+        return result
+
+    def _evaluate(self, node: _Node) -> sympy.Expr:
         error = self.parser._error
         if isinstance(node, _Number):
             return self._number(node.token)
@@ -779,12 +1114,21 @@ class _Evaluator:
 
     def _number(self, token: _Token) -> sympy.Expr:
         lexeme = token.text
-        try:
-            if any(c in lexeme for c in ".eE"):
+        error = self.parser._error
+        if any(c in lexeme for c in ".eE"):
+            value = float(lexeme)
+            if not math.isfinite(value):
+                raise error(f"number {_quote(lexeme)} is too large for a double", token)
+            if value == 0.0 and any(c in "123456789" for c in lexeme.split("e")[0].split("E")[0]):
+                raise error(f"number {_quote(lexeme)} is too small for a double (it would be 0)", token)
+            try:
                 return sympy.Float(lexeme, 17)
-            return sympy.Integer(int(lexeme))
-        except (ValueError, ArithmeticError) as exc:
-            raise self.parser._error(f"invalid number {_quote(lexeme)} ({exc})", token) from None
+            except (ValueError, ArithmeticError):
+                raise error(f"invalid number {_quote(lexeme)} (too many digits)", token) from None
+        digits = lexeme.lstrip("0")
+        if len(digits) > 309 or (digits and int(digits).bit_length() > _DOUBLE_BITS):
+            raise error(f"number {_quote(lexeme)} is too large for a double", token)
+        return sympy.Integer(int(lexeme))
 
     def _chain(self, node: _Chain) -> sympy.Expr:
         first = self.evaluate(node.first)
@@ -820,9 +1164,14 @@ class _Evaluator:
         return _to_expr(result, f"result of function {name!r}")
 
     def _check_power(self, base: sympy.Expr, exponent: sympy.Expr, token: _Token) -> None:
-        """Refuse exact powers that would take SymPy unbounded time or memory."""
+        """Refuse exact powers that would take SymPy (or the C code) unbounded time or memory."""
         if not isinstance(exponent, sympy.Rational):
             return
+        if base.free_symbols and abs(exponent.p) > MAX_EXPONENT:
+            raise self.parser._error(
+                f"exponent {exponent} is too large (limit {MAX_EXPONENT} for a power of a variable)",
+                token,
+            )
         if abs(exponent.p) > MAX_EXACT_EXPONENT:
             raise self.parser._error(
                 f"exact exponent {exponent} is too large (limit {MAX_EXACT_EXPONENT})",
@@ -832,6 +1181,29 @@ class _Evaluator:
             bits = abs(exponent.p) * max(abs(base.p).bit_length(), abs(base.q).bit_length())
             if bits > MAX_EXACT_POWER_BITS:
                 raise self.parser._error(f"exact power result is too large (about {bits} bits)", token)
+
+    def _check_value(self, value: sympy.Expr, token: _Token) -> None:
+        """Refuse a constant that is not a finite double and a combined power that is too large.
+
+        Checked on every intermediate result, so that SymPy is never asked
+        to build a gigantic number (``exp(exp(exp(10.0)))``) or power.
+        """
+        error = self.parser._error
+        if value in _UNDEFINED:
+            raise error(f"expression evaluates to an undefined value ({value})", token)
+        if not value.free_symbols:
+            problem = _number_problem(value)
+            if problem is None and not value.is_Atom:
+                number = numeric_value(value)
+                if number is not None and not math.isfinite(number):
+                    problem = f"value {short_text(value)} is not a finite real number"
+            if problem is not None:
+                raise error(problem, token)
+            return
+        for factor in value.args if isinstance(value, sympy.Mul) else (value,):
+            problem = _power_problem(factor)
+            if problem is not None:
+                raise error(problem, token)
 
     def _guard(self, compute: Callable[[], object], token: _Token, prefix: str = "") -> sympy.Expr:
         """Run a SymPy operation, turning its failures into ExpressionError."""
@@ -918,7 +1290,10 @@ def parse_expression(
         If the text is not a string, is not valid in the grammar, uses an
         undeclared symbol or function, calls a function with the wrong number
         of arguments, divides by an exact zero, requests an excessively large
-        exact power, nests too deeply, or evaluates to ``zoo``/``nan``.
+        exact power, nests too deeply, evaluates to ``zoo``/``nan``, or
+        breaks one of the limits listed in the module docstring (length,
+        tokens, number range, exponent of a variable, constants that are not
+        finite doubles, nodes and depth of the result).
     TypeError
         If a value in `symbols`, or a function's result, is not a SymPy
         expression, ``int`` or ``float`` (a programming error).
@@ -940,14 +1315,121 @@ def parse_expression(
         raise ExpressionError("expression is too deeply nested", where=where, text=text) from None
     if result.has(sympy.zoo, sympy.nan):
         raise ExpressionError(
-            f"expression evaluates to an undefined value ({result})",
+            f"expression evaluates to an undefined value ({short_text(result)})",
             where=where,
             text=text,
         )
+    check_expression(result, where=where, text=text)
     return result
 
 
-def free_names(text: str) -> set[str]:
+def check_expression(value: sympy.Basic, *, where: str = "", text: str | None = None) -> None:
+    """Check a SymPy expression against the limits of the grammar.
+
+    Used on every result of :func:`parse_expression` and on SymPy
+    expressions that do not come from text (``build_ode``).
+
+    Parameters
+    ----------
+    value : sympy.Basic
+        The expression.
+    where : str, optional
+        Location prefix for error messages.
+    text : str or None, optional
+        The text the expression was parsed from, if any (shown in messages).
+
+    Raises
+    ------
+    ExpressionError
+        If the tree has more than ``MAX_NODES`` nodes or is deeper than
+        ``MAX_TREE_DEPTH``; its derivative (for the Jacobian) could have more
+        than ``MAX_DERIVATIVE_NODES`` nodes (a product of hundreds of
+        variable factors); a power of a variable has an exact exponent whose
+        numerator exceeds ``MAX_EXPONENT``; a number or constant
+        subexpression is not a finite real double (``zoo``, ``nan``, ``oo``,
+        ``I``, ``exp(1000)``, ``2^2000``, an unevaluated power whose exact
+        value needs more than 1024 bits); an integer does not fit the
+        generated C code (above ``2^63 - 1``).
+
+    Examples
+    --------
+    >>> import sympy
+    >>> check_expression(sympy.Symbol("x") ** 2)
+    >>> try:
+    ...     check_expression(sympy.Symbol("x") ** 100)
+    ... except ExpressionError as error:
+    ...     print(error)
+    power 'x**100' has exponent 100 (limit 64)
+    """
+    count = 0
+
+    def fail(reason: str) -> ExpressionError:
+        return ExpressionError(reason, where=where, text=text)
+
+    def constant_problem(node: sympy.Basic) -> str | None:
+        number = numeric_value(node)
+        if number is not None and not math.isfinite(number):
+            return f"value {short_text(node)} is not a finite real number"
+        if _exact_bits(node) is None:
+            return f"exact value of {short_text(node)} needs more than {_DOUBLE_BITS} bits (it does not fit a double)"
+        return None
+
+    def walk(node: sympy.Basic, depth: int) -> tuple[bool, int, int]:
+        """Check `node` and below.
+
+        Returns whether it is constant, its number of nodes and an upper
+        bound of the nodes of its derivative with respect to any symbol.
+        """
+        nonlocal count
+        count += 1
+        if count > MAX_NODES:
+            raise fail(f"expression has more than {MAX_NODES} nodes")
+        if depth > MAX_TREE_DEPTH:
+            raise fail(f"expression tree is deeper than {MAX_TREE_DEPTH} levels")
+        if isinstance(node, sympy.Symbol):
+            return False, 1, 1
+        problem = _number_problem(node)
+        if problem is not None:
+            raise fail(problem)
+        if isinstance(node, sympy.Integer) and abs(node.p) > _C_INTEGER_MAX:
+            raise fail(
+                f"integer {short_text(node)} is too large for the generated C code (above 2^63 - 1; write it with "
+                "a decimal point or as a power of a float, e.g. 2.0^100)"
+            )
+        if not node.args:
+            return True, 1, 1
+        parts = [walk(arg, depth + 1) for arg in node.args]
+        size = 1 + sum(part[1] for part in parts)
+        if all(part[0] for part in parts):
+            return True, size, 1
+        problem = _power_problem(node)
+        for arg, (is_constant, _, _) in zip(node.args, parts):
+            if problem is None and is_constant and not arg.is_Atom:
+                problem = constant_problem(arg)
+        if problem is not None:
+            raise fail(problem)
+        varying = [part for part in parts if not part[0]]
+        if isinstance(node, sympy.Add):
+            derivative = sum(part[2] for part in varying)
+        elif isinstance(node, sympy.Mul):  # product rule: one product per varying factor
+            derivative = sum(part[2] + size for part in varying)
+        else:  # chain rule: the function (or power) again, times the derivatives of its arguments
+            derivative = 2 * size + sum(part[2] for part in varying)
+        if derivative > MAX_DERIVATIVE_NODES:
+            raise fail(
+                f"expression is too large to differentiate (its derivative could have {derivative} nodes, limit "
+                f"{MAX_DERIVATIVE_NODES}; a product of many variable factors?)"
+            )
+        return False, size, derivative
+
+    constant = walk(value, 0)[0]
+    if constant and not value.is_Atom:
+        problem = constant_problem(value)
+        if problem is not None:
+            raise fail(problem)
+
+
+def free_names(text: str, *, where: str = "") -> set[str]:
     """Identifiers used as symbols in `text` (function names excluded).
 
     The text is tokenized and parsed, but no symbol or function table is
@@ -959,6 +1441,8 @@ def free_names(text: str) -> set[str]:
     ----------
     text : str
         The expression text.
+    where : str, optional
+        Location prefix for error messages.
 
     Returns
     -------
@@ -969,14 +1453,15 @@ def free_names(text: str) -> set[str]:
     Raises
     ------
     ExpressionError
-        On syntax errors, including identifiers starting with ``__``.
+        On syntax errors, including identifiers starting with ``__``, and
+        texts beyond ``MAX_LENGTH``, ``MAX_TOKENS`` or ``MAX_NESTING``.
 
     Examples
     --------
     >>> sorted(free_names("k*sin(omega*t) + k"))
     ['k', 'omega', 't']
     """
-    _, tree = _parse_tree(text, "")
+    _, tree = _parse_tree(text, where)
     names: set[str] = set()
     stack: list[_Node] = [tree]
     while stack:

@@ -110,9 +110,10 @@ def render(spec_path: Path = DEFAULT_SPEC) -> tuple[dict[str, str], str]:
     return files, system.fingerprint()
 
 
-def _key_text(key: str, files: dict[str, str], fingerprint: str) -> str:
+def _key_text(key: str, files: dict[str, str], fingerprint: str, spec_path: Path) -> str:
     name = next(n[: -len(".pyx")] for n in files if n.endswith(".pyx"))
-    lines = [f"key {key}", f"fingerprint {fingerprint}", f"name {name}"]
+    spec_digest = hashlib.sha256(Path(spec_path).read_bytes()).hexdigest()
+    lines = [f"key {key}", f"fingerprint {fingerprint}", f"name {name}", f"spec {Path(spec_path).name} {spec_digest}"]
     lines += [f"file {name} {hashlib.sha256(text.encode()).hexdigest()}" for name, text in sorted(files.items())]
     return "\n".join(lines) + "\n"
 
@@ -138,6 +139,87 @@ def _current(out_dir: Path, key: str) -> tuple[bool, str, str]:
     return True, info["fingerprint"], info["name"]
 
 
+def check_generated(out_dir: Path = DEFAULT_OUT, spec_path: Path = DEFAULT_SPEC) -> str:
+    """Check that ``out_dir`` holds the files generated from ``spec_path``, untouched.
+
+    Cheap (SHA-256 of the files and the spec against ``BUILD_KEY``, a few
+    milliseconds; no SymPy): the check behind loading the shipped vehicle.
+    Unlike :func:`stale_files` it ignores modelgen's own sources, so an edit
+    to modelgen does not stop generated code from loading.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The generated directory (default: ``generated/``).
+    spec_path : Path
+        The spec it must have been generated from (default: paper.toml).
+
+    Returns
+    -------
+    str
+        The model fingerprint recorded in ``BUILD_KEY``.
+
+    Raises
+    ------
+    modelgen.build.StaleModelError
+        A generated file, the spec or ``BUILD_KEY`` itself does not match;
+        the one-line message names it and says to run ``make generate``.
+    """
+    out_dir, spec_path = Path(out_dir), Path(spec_path)
+    problem, fingerprint = _generated_problem(out_dir, spec_path)
+    if problem:
+        from modelgen.build import StaleModelError  # imported only here: modelgen.build imports SymPy
+
+        raise StaleModelError(f"{problem}; run `make generate` (or `modelgen build`) to regenerate {out_dir}")
+    return fingerprint
+
+
+def _generated_problem(out_dir: Path, spec_path: Path) -> tuple[str, str]:
+    """What makes ``out_dir`` stale for ``spec_path`` ("" when nothing) and its recorded fingerprint."""
+    kf = out_dir / KEY_FILE
+    try:
+        lines = kf.read_text().splitlines()
+    except FileNotFoundError:
+        return f"{kf} is missing", ""
+    except (OSError, UnicodeDecodeError) as exc:
+        return f"{kf} is unreadable ({exc})", ""
+    fingerprint = ""
+    spec_line: list[str] | None = None
+    files: list[list[str]] = []
+    for line in lines:
+        parts = line.split()
+        if len(parts) == 2 and parts[0] == "fingerprint":
+            fingerprint = parts[1]
+        elif len(parts) == 3 and parts[0] == "spec":
+            spec_line = parts[1:]
+        elif len(parts) == 3 and parts[0] == "file":
+            files.append(parts[1:])
+    if not fingerprint or not files:
+        return f"{kf} is incomplete (no fingerprint or no files)", ""
+    if spec_line is None:
+        return f"{kf} does not record the spec's SHA-256 (written by an older modelgen)", ""
+    spec_name, spec_digest = spec_line
+    if spec_name != spec_path.name:
+        return f"{out_dir} was generated from {spec_name}, not {spec_path.name}", ""
+    try:
+        spec_bytes = spec_path.read_bytes()
+    except OSError as exc:
+        return f"{spec_path} cannot be read ({exc.strerror or exc})", ""
+    if hashlib.sha256(spec_bytes).hexdigest() != spec_digest:
+        return f"{spec_path} has changed since {out_dir} was generated from it", ""
+    for name, digest in files:
+        path = out_dir / name
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            return f"{path} is missing", ""
+        except OSError as exc:
+            return f"{path} cannot be read ({exc.strerror or exc})", ""
+        if hashlib.sha256(data).hexdigest() != digest:
+            return f"{path} differs from what was generated (edited by hand?)", ""
+    return "", fingerprint
+
+
 def generate(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, force: bool = False) -> GenerateReport:
     """Write the generated files of ``spec_path`` into ``out_dir`` (skipped when current)."""
     import time
@@ -155,7 +237,7 @@ def generate(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, for
     try:
         for name, text in files.items():
             (staging / name).write_text(text)
-        (staging / KEY_FILE).write_text(_key_text(key, files, fingerprint))
+        (staging / KEY_FILE).write_text(_key_text(key, files, fingerprint, spec_path))
         for name in [*files, KEY_FILE]:
             (staging / name).replace(out_dir / name)
     finally:
@@ -177,7 +259,7 @@ def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, 
     files, fingerprint = render(spec_path)
     stale = [n for n, text in files.items() if not (out_dir / n).exists() or (out_dir / n).read_text() != text]
     kf = out_dir / KEY_FILE
-    if not kf.exists() or kf.read_text() != _key_text(key, files, fingerprint):
+    if not kf.exists() or kf.read_text() != _key_text(key, files, fingerprint, spec_path):
         stale.append(KEY_FILE)
     return sorted(stale)
 

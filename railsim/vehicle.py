@@ -87,14 +87,27 @@ class VehicleModel(CompiledODE):
         }
 
 
-def _generated_fingerprint(directory: Path) -> str | None:
-    key = directory / "BUILD_KEY"
-    if not key.exists():
+def _generated_fingerprint(directory: Path, spec_path: Path | None = None) -> str | None:
+    """Fingerprint of the model in ``directory`` after checking it is not stale; None without ``directory``.
+
+    Parameters
+    ----------
+    directory : Path
+        The generated sources (``generated/`` of a checkout).
+    spec_path : Path, optional
+        The spec they must come from (default: modelgen's paper.toml).
+
+    Raises
+    ------
+    modelgen.build.StaleModelError
+        A generated file or the spec was edited after generation
+        (see :func:`modelgen.vehicle.check_generated`).
+    """
+    if not directory.is_dir():
         return None
-    for line in key.read_text().splitlines():
-        if line.startswith("fingerprint "):
-            return line.split()[1]
-    return None
+    from modelgen.vehicle import DEFAULT_SPEC, check_generated
+
+    return check_generated(directory, DEFAULT_SPEC if spec_path is None else spec_path)
 
 
 def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> ModuleType:
@@ -102,8 +115,11 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
 
     Without ``spec``: the installed ``railsim._paper_vehicle`` when it matches
     ``generated/`` (or when there is no ``generated/``, as in an installed
-    wheel); otherwise ``generated/`` is compiled into the cache.  With
-    ``spec`` (a TOML path): the spec is derived and compiled into the cache.
+    wheel); otherwise ``generated/`` is compiled into the cache.  A
+    ``generated/`` whose files or spec (paper.toml) changed after generation
+    raises :class:`modelgen.build.StaleModelError` ("run `make generate`")
+    instead of loading stale code.  With ``spec`` (a TOML path): the spec is
+    derived and compiled into the cache.
     """
     if spec is not None:
         from modelgen.build import build_from_key, build_key, emit_sources

@@ -99,3 +99,55 @@ def test_bad_names_are_rejected(build_cache):
         modelgen.build_ode("dup", ["x"], ["x"], ["x"])
     with pytest.raises(ValueError, match="2 right-hand sides for 1 states"):
         modelgen.build_ode("count", ["x"], ["x", "x"], [])
+
+
+def test_names_are_checked_whole_and_short(build_cache):
+    with pytest.raises(ValueError, match=r"^build_ode: model name 'lorenz\\n' is not a valid identifier$"):
+        modelgen.build_ode("lorenz\n", ["x"], ["x"], [])
+    with pytest.raises(ValueError, match=r"^build_ode: model name 'a{36}\.\.\. is longer than 64 characters$"):
+        modelgen.build_ode("a" * 300, ["x"], ["x"], [])
+    with pytest.raises(ValueError, match=r"^build_ode 'm': state name 'x\\n' is not a valid identifier$"):
+        modelgen.build_ode("m", ["x\n"], ["x"], [])
+    with pytest.raises(ValueError, match="^build_ode 'm': state name 1 is not a string$"):
+        modelgen.build_ode("m", [1], ["x"], [])
+    with pytest.raises(ValueError, match="^build_ode 'm': time name 'time of day' is not a valid identifier$"):
+        modelgen.build_ode("m", ["x"], ["x"], [], time="time of day")
+    with pytest.raises(ValueError, match="^build_ode 'm': rhs must be a list, got str$"):
+        modelgen.build_ode("m", ["x"], "x", [])
+    with pytest.raises(ValueError, match="^build_ode 'm': default of parameter 'a' must be a finite number, got nan$"):
+        modelgen.build_ode("m", ["x"], ["-a*x"], {"a": float("nan")})
+
+
+@pytest.mark.parametrize(
+    "rhs, fragment",
+    [
+        ("(x^10000)^10000", "exponent 10000 is too large (limit 64 for a power of a variable) at column 3"),
+        ("(x^64)^64", "power 'x**4096' has exponent 4096 (limit 64)"),
+        ("1e999999999*x", "number '1e999999999' is too large for a double at column 1"),
+        ("*".join(["x"] * 200_001), "expression is longer than 10000 characters"),
+        ("+".join(["1"] * 2600) + "*x", "expression has more than 5000 tokens"),
+        ("(" * 65 + "x" + ")" * 65, "expression is nested more than 64 levels deep"),
+        ("exp(exp(exp(10.0)))*x", "is too large for a double"),
+        (sp.Symbol("x") ** 100, "power 'x**100' has exponent 100 (limit 64)"),
+        (sp.Pow(sp.Symbol("x"), 10**8, evaluate=False), "exponent 100000000 (limit 64)"),
+        (sp.Add(*sp.symbols("s0:12000")), "expression has more than 10000 nodes"),
+        (sp.Function("f")(sp.Symbol("x")), "unsupported SymPy object f 'f(x)'"),
+        (sp.Derivative(sp.Symbol("x") ** 2, sp.Symbol("x")), "unsupported SymPy object Derivative"),
+        (sp.I * sp.Symbol("x"), "imaginary unit I"),
+        (sp.oo * sp.Symbol("x"), "undefined value"),
+        (sp.exp(sp.exp(sp.exp(100))) * sp.Symbol("x"), "value 'exp(exp(exp(100)))' is not a finite real number"),
+        (sp.Float("1e400") * sp.Symbol("x"), "is too large for a double"),
+        (True, "expected a string or a SymPy expression, got bool True"),
+        ([1], "expected a string or a SymPy expression, got list"),
+        (sp.Eq(sp.Symbol("x"), 1), "expected a string or a SymPy expression, got Equality"),
+    ],
+)
+def test_limits_fail_with_one_line_before_compiling(build_cache, rhs, fragment):
+    before = set(build_cache.iterdir())
+    with pytest.raises(ExpressionError) as err:
+        modelgen.build_ode("limits", ["x"], [rhs], [])
+    message = str(err.value)
+    assert message.startswith("build_ode 'limits': rhs of x: "), message
+    assert fragment in message
+    assert "\n" not in message
+    assert set(build_cache.iterdir()) == before

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import builtins
 import io
+import math
 import os
 import subprocess
 import tokenize
@@ -16,9 +17,15 @@ import sympy
 from modelgen import expr as expr_module
 from modelgen.expr import (
     DEFAULT_FUNCTIONS,
+    MAX_EXPONENT,
+    MAX_LENGTH,
     MAX_NESTING,
+    MAX_TOKENS,
+    MAX_TREE_DEPTH,
     ExpressionError,
+    check_expression,
     free_names,
+    numeric_value,
     parse_expression,
 )
 
@@ -108,8 +115,10 @@ def test_integers_are_sympy_integers() -> None:
     value = parse("42")
     assert isinstance(value, sympy.Integer)
     assert value == 42
-    big = parse("123456789012345678901234567890")
-    assert big == sympy.Integer(123456789012345678901234567890)
+    big = parse("1234567890123456789")
+    assert big == sympy.Integer(1234567890123456789)
+    # beyond 2^63 - 1 the C printer would write a literal that the compiler truncates
+    assert "too large for the generated C code" in str(error_of("123456789012345678901234567890"))
 
 
 @pytest.mark.parametrize(
@@ -437,21 +446,144 @@ def test_undefined_results_are_rejected() -> None:
 def test_huge_exact_powers_are_rejected_quickly() -> None:
     assert "too large" in str(error_of("9^9^9"))
     assert "too large" in str(error_of("(2^5000)^5000"))
-    assert parse("2^100") == 2**100
-    assert parse("x^1000") == x**1000
+    assert parse("2^62") == 2**62
+    assert float(parse("2.0^100")) == 2.0**100
+    assert parse("2^-100") == sympy.Rational(1, 2**100)
+    assert parse(f"x^{MAX_EXPONENT}") == x**MAX_EXPONENT
 
 
 def test_deep_nesting_is_rejected() -> None:
     too_deep = "(" * (MAX_NESTING + 1) + "x" + ")" * (MAX_NESTING + 1)
     assert "nested" in str(error_of(too_deep))
-    assert "nested" in str(error_of("-" * 10_000 + "x"))
+    assert "nested" in str(error_of("-" * 4_000 + "x"))
     ok = "(" * (MAX_NESTING - 1) + "x" + ")" * (MAX_NESTING - 1)
     assert parse(ok) == x
 
 
 def test_long_flat_chains_are_fine() -> None:
-    assert parse(" + ".join(["x"] * 5000)) == 5000 * x
-    assert parse("*".join(["x"] * 2000)) == x**2000
+    assert parse(" + ".join(["x"] * 2000)) == 2000 * x
+    assert parse("*".join(["x"] * MAX_EXPONENT)) == x**MAX_EXPONENT
+    names = {f"v{i}": sympy.Symbol(f"v{i}") for i in range(300)}
+    assert parse_expression("*".join(names), names) == sympy.Mul(*names.values())
+
+
+def test_products_too_large_to_differentiate_are_rejected() -> None:
+    names = {f"v{i}": sympy.Symbol(f"v{i}") for i in range(1000)}
+    with pytest.raises(ExpressionError, match="too large to differentiate .* limit 100000; a product of many"):
+        parse_expression("*".join(names), names)
+    text = "*".join(f"sin({k}*x)" for k in range(1, 400))
+    with pytest.raises(ExpressionError, match="too large to differentiate"):
+        parse(text)
+    assert parse("*".join(f"sin({k}*x)" for k in range(1, 100))).is_Mul
+
+
+# ---------------------------------------------------------------------------
+# Limits: each has its own one-line message
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("x + " * 2600 + "x", f"expression is longer than {MAX_LENGTH} characters (10401)"),
+        ("+".join(["x"] * 2600), f"expression has more than {MAX_TOKENS} tokens at column 5001"),
+        ("*".join(["x"] * 200_001), "expression is longer than"),
+        ("(" * 65 + "x" + ")" * 65, f"nested more than {MAX_NESTING} levels"),
+        ("(y^10000)^10000", "exponent 10000 is too large (limit 64 for a power of a variable) at column 3"),
+        ("x^65", "exponent 65 is too large"),
+        ("x^-65", "exponent -65 is too large"),
+        ("x^(129/2)", "exponent 129/2 is too large"),
+        ("(y^64)^64", "power 'y**4096' has exponent 4096 (limit 64) at column 7"),
+        ("(x^8)^8*x", "power 'x**65' has exponent 65 (limit 64)"),
+        ("*".join(["x"] * 65), "power 'x**65' has exponent 65"),
+        ("(x^2*y)^40", "power 'x**80' has exponent 80"),
+        ("1e999999999*y", "number '1e999999999' is too large for a double at column 1"),
+        ("1e-999999999*y", "number '1e-999999999' is too small for a double (it would be 0)"),
+        ("9" * 400 + "*x", "is too large for a double at column 1"),
+        ("2^2000", "is too large for a double at column 2"),
+        ("2^100*x", "integer '1267650600228229401496703205376' is too large for the generated C code (above 2^63 - 1"),
+        ("1/3^700", "is too large for a double"),
+        ("exp(1000)", "value 'exp(1000)' is not a finite real number at column 1"),
+        ("exp(exp(exp(10.0)))*x", "is too large for a double at column 5"),
+        ("exp(exp(exp(100)))", "value 'exp(exp(100))' is not a finite real number at column 5"),
+        ("max(exp(exp(exp(100))), x)", "is not a finite real number"),
+        ("1.5^10000", "is too large for a double"),
+        ("sqrt(-1)*x", "imaginary unit I"),
+        ("log(-2)", "is not a finite real number"),
+        ("atan2(0, 0)", "undefined value"),
+    ],
+)
+def test_limits_have_their_own_message(text: str, fragment: str) -> None:
+    message = str(error_of(text))
+    assert message.startswith(WHERE + ": ")
+    assert fragment in message
+    assert "\n" not in message
+
+
+def test_limits_are_fast() -> None:
+    import time
+
+    start = time.perf_counter()
+    for text in ["(y^10000)^10000", "exp(exp(exp(10.0)))", "9^9^9^9", "(2^5000)^5000", "-" * 9999 + "x"]:
+        with pytest.raises(ExpressionError):
+            parse(text)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_tiny_numbers_and_negative_exponents_of_numbers_are_fine() -> None:
+    assert parse("0.0*x") == 0
+    assert parse("1e-300*x") == sympy.Float("1e-300", 17) * x
+    assert parse("2^-100") == sympy.Rational(1, 2**100)
+    assert parse("tan(1e300)").is_Float
+
+
+def test_numeric_value_uses_float_arithmetic() -> None:
+    assert numeric_value(2 * x + sympy.pi, {x: 1.0}) == pytest.approx(2 + math.pi)
+    assert numeric_value(sympy.exp(sympy.exp(sympy.exp(100)))) == math.inf
+    assert math.isnan(numeric_value(sympy.sqrt(-x), {x: 1.0}))
+    assert numeric_value(x + 1) is None
+    assert numeric_value(sympy.Min(x, 3), {x: 5}) == 3.0
+    assert numeric_value(sympy.sign(-x), {x: 2.0}) == -1.0
+
+
+@pytest.mark.parametrize(
+    ("value", "fragment"),
+    [
+        (x**65, "power 'x**65' has exponent 65 (limit 64)"),
+        (sympy.Pow(x, 100000000, evaluate=False), "exponent 100000000"),
+        (x + sympy.oo, "undefined value (oo)"),
+        (x * sympy.I, "imaginary unit"),
+        (x + sympy.exp(sympy.exp(sympy.exp(100))), "is not a finite real number"),
+        (x + sympy.Float("1e400"), "too large for a double"),
+        (sympy.Add(*sympy.symbols("s0:10001")), "more than 10000 nodes"),
+        # unevaluated (SymPy itself would take minutes to evaluate or print the first one)
+        (sympy.Add(sympy.Pow(sympy.Rational(1, 2), 10**9, evaluate=False), x, evaluate=False), "more than 1024 bits"),
+        (
+            sympy.Mul(
+                sympy.Pow(sympy.Pow(sympy.Rational(1, 3), 600, evaluate=False), 2, evaluate=False), x, evaluate=False
+            ),
+            "needs more than 1024 bits",
+        ),
+        (sympy.Integer(2**20000) * x, "number of 20001 bits is too large for a double"),
+        (sympy.Integer(2**64) * x, "integer '18446744073709551616' is too large for the generated C code"),
+        (sympy.Mul(*sympy.symbols("m0:400")), "too large to differentiate"),
+    ],
+)
+def test_check_expression_on_sympy_input(value: sympy.Expr, fragment: str) -> None:
+    with pytest.raises(ExpressionError) as info:
+        check_expression(value, where="build_ode 'm': rhs of x")
+    message = str(info.value)
+    assert message.startswith("build_ode 'm': rhs of x: ")
+    assert fragment in message
+
+
+def test_check_expression_depth() -> None:
+    deep = x
+    for _ in range(MAX_TREE_DEPTH + 1):
+        deep = sympy.sin(deep)
+    with pytest.raises(ExpressionError, match=f"deeper than {MAX_TREE_DEPTH} levels"):
+        check_expression(deep)
+    check_expression(sympy.sin(x) ** 2 + x**64 + sympy.exp(3))
 
 
 # ---------------------------------------------------------------------------
@@ -549,6 +681,13 @@ def test_free_names_bare_function_name_counts_as_name() -> None:
 def test_free_names_raises_on_syntax_errors(text: str) -> None:
     with pytest.raises(ExpressionError):
         free_names(text)
+
+
+def test_free_names_where_prefix_and_limits() -> None:
+    with pytest.raises(ExpressionError, match=r"^spec.toml: field 'x': unexpected character '\{'"):
+        free_names("{side}", where="spec.toml: field 'x'")
+    with pytest.raises(ExpressionError, match="longer than"):
+        free_names("x" * (MAX_LENGTH + 1))
 
 
 def test_free_names_matches_parse_requirements() -> None:

@@ -66,7 +66,7 @@ def test_modelgen_build_reports_a_bad_spec_in_one_line(tmp_path):
     spec.write_text((SPECS / "single_wheelset.toml").read_text().replace('axis = "y"', 'axis = "w"', 1))
     out = tmp_path / "out"
     r = run(str(BIN / "modelgen"), "build", str(spec), "--out", str(out))
-    assert r.returncode == 2
+    assert r.returncode == 3  # bad input
     assert r.stderr.strip().count("\n") == 0
     assert "bad.toml: element 'F_yL', field 'axis'" in r.stderr
     assert not out.exists() or not any(out.iterdir())  # nothing half-written
