@@ -65,7 +65,7 @@ def test_profile_files_from_the_benchmark(reference_dir):
     [
         (["--wheel", "nosuch"], "unknown wheel profile 'nosuch'"),
         (["--cant", "abc"], "rail inclination"),
-        (["--gauge-mm", "-1"], "--gauge-mm must be positive"),
+        (["--gauge-mm", "-1"], "--gauge-mm must lie in [500, 2000]"),
         (["--wheel", "conical:x"], "conical"),
         (["--rail", "/nonexistent/rail.prr"], "rail.prr"),
     ],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
@@ -142,3 +144,94 @@ def test_geometry_table_channels_follow_model_conventions(s1002_60e1):
     assert t.channels["phi_w"][k] < 0  # right wheel climbs: right side rises, roll (z down) negative
     assert t.channels["z_w"][k] < 0  # the axle rises
     assert t.channels["r_R"][k] > t.channels["r_L"][k]
+
+
+# ---------------------------------------------------------------------------
+# Pairs without a contact geometry: one line naming the pair (ContactGeometryError)
+# ---------------------------------------------------------------------------
+
+
+def _geometry_error(call) -> str:
+    """The one-line ContactGeometryError message of ``call()`` (raised without any warning)."""
+    import warnings
+
+    from railsim.contact.geometry import ContactGeometryError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ContactGeometryError) as info:
+            call()
+    msg = str(info.value)
+    assert "\n" not in msg, msg
+    return msg
+
+
+def test_contact_geometry_error_is_an_input_error():
+    from railsim.contact.geometry import ContactGeometryError
+    from railsim.errors import InputError
+
+    assert issubclass(ContactGeometryError, InputError) and issubclass(ContactGeometryError, ValueError)
+
+
+def test_roll_that_does_not_converge_names_the_pair_and_the_displacements():
+    # a rail with 0.05 mm of noise, built directly (the file readers refuse such profiles up front)
+    r = rail_60e1()
+    noisy = RailProfile("noisy", r.u, r.height + np.random.default_rng(1).normal(0.0, 0.05e-3, r.u.size))
+    msg = _geometry_error(lambda: contact_geometry(s1002(), noisy, np.linspace(-0.015, 0.015, 101)))
+    assert msg.startswith("contact geometry S1002/noisy 1:40: no wheelset roll puts both wheels on their rails at y = ")
+    assert "of 101 lateral displacements): check that the profiles are a smooth wheel and rail" in msg
+    # an upside-down rail head
+    flipped = RailProfile("flipped", r.u, -r.height - 0.02)
+    msg = _geometry_error(lambda: contact_geometry(s1002(), flipped, Y5[::50]))
+    assert "S1002/flipped 1:40: no wheelset roll puts both wheels on their rails" in msg
+
+
+def test_rail_that_does_not_reach_the_gauge_depth():
+    r = rail_60e1()
+    top = np.abs(r.u) < 0.02
+    shallow = RailProfile("shallow", r.u[top], r.height[top])
+    msg = _geometry_error(lambda: contact_geometry(s1002(), shallow, Y5))
+    assert "rail 'shallow': its gauge side reaches only 1.68 mm below the rail top" in msg
+    assert "the gauge is measured 14 mm below it" in msg
+
+
+def test_grids_and_the_contact_search_have_a_memory_budget():
+    w, r = s1002(), rail_60e1()
+    msg = _geometry_error(lambda: contact_geometry(w, r, Y5, wheel_step=1e-9))
+    assert "the wheel resampled at 1e-09 m would have 1.3e+08 points, more than the limit of 1000000" in msg
+    assert "use a larger wheel_step" in msg
+    msg = _geometry_error(lambda: profile_pair(points=100_001))
+    assert "the contact search over 100001 lateral displacements x 693 wheel points would need 4.13 GiB" in msg
+    assert "over the 2 GiB memory budget: use fewer lateral displacements (table points)" in msg
+    msg = _geometry_error(lambda: profile_pair(points=10**9))
+    assert "points must lie in [2, 100001], got 1000000000: use fewer table points" in msg
+    assert "half_range" in _geometry_error(lambda: profile_pair(half_range=5.0))
+    assert "within +-0.1 m" in _geometry_error(lambda: contact_geometry(w, r, np.array([0.0, 2.0])))
+    assert "finite" in _geometry_error(lambda: contact_geometry(w, r, np.array([0.0, np.nan])))
+
+
+def test_pair_without_an_equivalent_conicity_names_the_pair(tmp_path):
+    from test_profiles import S1002_FILE, map_points, reference_text
+
+    # a 0.5 mm step across the tread: delta_r changes sign inside the 1 mm orbit
+    p = tmp_path / "step.prw"
+    p.write_text(map_points(reference_text(S1002_FILE), lambda y, z: f"{y!r} {z + 0.5 * (y < -20.0)!r}"))
+    msg = _geometry_error(lambda: profile_pair(str(p), "60E1", points=101))
+    assert msg.startswith(f"contact geometry {p}/60E1 1:40: no equivalent conicity: amplitude 0.001 m")
+    assert "check that the profiles are a smooth wheel and rail" in msg
+
+
+def test_pair_memo_reads_an_edited_file_again(tmp_path):
+    from test_profiles import S1002_FILE, reference_text
+
+    p = tmp_path / "wheel.prw"
+    p.write_text(reference_text(S1002_FILE), encoding="utf-8")
+    first = profile_pair(str(p), "60E1", points=101)
+    assert profile_pair(str(p), "60E1", points=101) is first  # memoised
+    # the same size and modification time, another content: the memo must not serve the old pair
+    stat = p.stat()
+    p.write_text(reference_text(S1002_FILE).replace("    point.end\n", "    point.xxx\n"), encoding="utf-8")
+    os.utime(p, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert p.stat().st_size == stat.st_size and p.stat().st_mtime_ns == stat.st_mtime_ns
+    with pytest.raises(ValueError, match="point.xxx"):
+        profile_pair(str(p), "60E1", points=101)

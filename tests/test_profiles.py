@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -359,8 +360,12 @@ def test_read_simpack_mirror_inversion_units(tmp_path):
     pz = tmp_path / "rz.prr"
     pz.write_text(_simpack_text(rrows, type_=0, mirror_y=0, inversion=0, factor=1.0, mirror_z=1), encoding="utf-8")
     assert np.allclose(read_simpack(pz).height, -_H_MM * 1e-3, atol=1e-12)
-    # units override
-    assert np.allclose(read_simpack(pr, units="mm").u, _S_MM * 1e-6)
+    # units override: these metres read as mm span 0.06 mm, far too narrow for a profile
+    assert np.allclose(read_simpack(pr, units="m").u, _S_MM * 1e-3)
+    with pytest.raises(
+        ValueError, match=r"r\.prr: the profile spans only 0\.06 mm laterally.*metres read as millimetres"
+    ):
+        read_simpack(pr, units="mm")
     with pytest.raises(ValueError, match=r"r\.prr: file is a rail profile"):
         read_simpack(pr, kind="wheel")
 
@@ -414,3 +419,309 @@ def test_load_profile_errors():
         load_profile("conical:abc", "wheel")
     with pytest.raises(ValueError, match="kind"):
         load_profile("S1002", "axle")  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------------
+# Hostile profile files: every failure is one line naming the file (ProfileError)
+# ---------------------------------------------------------------------------
+
+
+def reference_text(path: Path) -> str:
+    """Text of a reference profile file (skips the test when the reference data is absent)."""
+    return _need(path).read_text(encoding="utf-8")
+
+
+def map_points(text: str, f) -> str:
+    """SIMPACK ``text`` with each point line ``y z`` replaced by the line ``f(y, z)``."""
+    out, inside = [], False
+    for line in text.splitlines(keepends=True):
+        key = line.split("!", 1)[0].strip().lower()
+        if key in ("point.begin", "point.end"):
+            inside = key == "point.begin"
+        elif inside and key:
+            y, z = (float(v) for v in key.split()[:2])
+            line = f(y, z) + "\n"
+        out.append(line)
+    return "".join(out)
+
+
+def yz_lines(text: str) -> list[tuple[float, float]]:
+    """The points ``(y, z)`` [file units] of a SIMPACK ``text``, in file order."""
+    points = []
+    map_points(text, lambda y, z: points.append((y, z)) or "")
+    return points
+
+
+def wheel_yz_text() -> str:
+    """The benchmark S1002 as a two-column file: mm, s from the flange back, z up = radius increment."""
+    return "".join(f"{-y:.7f} {z:.7f}\n" for y, z in yz_lines(reference_text(S1002_FILE))[::-1])
+
+
+def rail_yz_text() -> str:
+    """The benchmark UIC60 as a two-column file: mm, z up."""
+    return "".join(f"{y:.7f} {-z:.7f}\n" for y, z in yz_lines(reference_text(UIC60_FILE)))
+
+
+def _error(path: Path, kind: str = "wheel") -> str:
+    """The one-line ProfileError message of ``load_profile(path, kind)`` (raised without any warning)."""
+    import warnings
+
+    from railsim.contact.profiles import ProfileError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ProfileError) as info:
+            load_profile(str(path), kind)  # type: ignore[arg-type]
+    msg = str(info.value)
+    assert "\n" not in msg and path.name in msg, msg
+    return msg
+
+
+def test_profile_error_is_an_input_error_and_a_value_error():
+    from railsim.contact.profiles import ProfileError
+    from railsim.errors import InputError
+
+    assert issubclass(ProfileError, InputError) and issubclass(ProfileError, ValueError)
+    with pytest.raises(ProfileError):
+        load_profile("S1003", "wheel")
+
+
+def test_mm_declared_as_m_is_refused_before_any_large_allocation(tmp_path):
+    import tracemalloc
+
+    from railsim.contact.pair import profile_pair
+
+    text = reference_text(S1002_FILE)
+    assert "units.len.f    = +1.000000000000000e+03" in text
+    p = tmp_path / "mm_as_m.prw"
+    p.write_text(text.replace("units.len.f    = +1.000000000000000e+03", "units.len.f    = +1.0"), encoding="utf-8")
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError) as info:
+            profile_pair(str(p), "60E1", points=101)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 20e6, f"peak allocation {peak / 1e6:.1f} MB"  # it used to try 9.7 GiB
+    msg = str(info.value)
+    assert "\n" not in msg and "mm_as_m.prw: the profile spans 129.6 m laterally" in msg
+    assert "millimetres read as metres?" in msg and "units.len.f = 1 " in msg
+
+    # the other way round: a two-column file in metres, read as mm
+    m = tmp_path / "in_m.txt"
+    m.write_text(
+        "".join(f"{float(a) / 1e3:.9f} {float(b) / 1e3:.9f}\n" for a, b in map(str.split, wheel_yz_text().splitlines()))
+    )
+    assert "the profile spans only 0.1296 mm laterally" in _error(m) and "metres read as millimetres?" in _error(m)
+
+
+def test_rail_with_negated_heights_is_refused(tmp_path):
+    p = tmp_path / "upside_down.prr"
+    p.write_text(map_points(reference_text(UIC60_FILE), lambda y, z: f"{y!r} {-z!r}"), encoding="utf-8")
+    assert "the rail head points down (heights negated?)" in _error(p, "rail")
+    q = tmp_path / "upside_down.txt"
+    q.write_text("".join(f"{a} {-float(b)!r}\n" for a, b in map(str.split, rail_yz_text().splitlines())))
+    assert "the rail head points down" in _error(q, "rail")
+
+
+def test_noisy_stepped_and_spiked_wheels_are_refused(tmp_path):
+    rng = np.random.default_rng(0)
+    text = reference_text(S1002_FILE)
+    noisy = tmp_path / "noisy.prw"
+    noisy.write_text(map_points(text, lambda y, z: f"{y!r} {z + rng.normal(0.0, 0.1)!r}"), encoding="utf-8")
+    msg = _error(noisy)
+    assert "the profile is rough: its direction turns by" in msg and "smooth the profile" in msg
+    stepped = tmp_path / "stepped.prw"
+    stepped.write_text(map_points(text, lambda y, z: f"{y!r} {float(round(z))!r}"), encoding="utf-8")
+    assert "the profile is rough" in _error(stepped)
+    spiked = tmp_path / "spiked.prw"
+    spiked.write_text(map_points(text, lambda y, z: f"{y!r} {z + 5.0 * (abs(y - 3.873) < 0.1)!r}"), encoding="utf-8")
+    assert re.search(r"line \d+: the profile turns back by \d+ degrees at -3\.\d+ mm: a spike", _error(spiked))
+    # 0.01 mm of noise (a good measurement) passes
+    fine = tmp_path / "fine.prw"
+    fine.write_text(map_points(text, lambda y, z: f"{y!r} {z + rng.normal(0.0, 0.01)!r}"), encoding="utf-8")
+    assert isinstance(load_profile(str(fine), "wheel"), WheelProfile)
+
+
+def test_huge_value_is_refused_without_warnings(tmp_path):
+    text = reference_text(S1002_FILE)
+    lines = text.splitlines(keepends=True)
+    at = next(i for i, t in enumerate(lines) if t.startswith("6.9225256E+01"))
+    lines[at] = "6.9225256E+01\t1e300\n"
+    p = tmp_path / "huge_value.prw"
+    p.write_text("".join(lines), encoding="utf-8")
+    msg = _error(p)  # with warnings turned into errors
+    assert f"line {at + 1}: the point (-0.0692253 m, 1e+297 m) lies more than 1 m from the origin" in msg
+    r = tmp_path / "huge_value.txt"
+    r.write_text(rail_yz_text().replace("\n", "\n1.0 -1e300\n", 1), encoding="utf-8")
+    assert "line 2: the point (0.001 m, -1e+297 m)" in _error(r, "rail")
+    # a unit factor that overflows every point
+    f = tmp_path / "overflow.prw"
+    f.write_text(text.replace("+1.000000000000000e+03   ! 7: Unit factor for lengths", "1e-310 !"), encoding="utf-8")
+    assert "is not finite after the header's shift and unit factor" in _error(f)
+
+
+def test_wheel_given_as_rail_and_rail_given_as_wheel_are_refused(tmp_path):
+    w = tmp_path / "wheel.txt"
+    w.write_text(wheel_yz_text(), encoding="utf-8")
+    assert "wheel.txt: this looks like a wheel profile, given as the rail (a flange 21 mm wide" in _error(w, "rail")
+    assert isinstance(load_profile(str(w), "wheel"), WheelProfile)
+    r = tmp_path / "rail.txt"
+    r.write_text(rail_yz_text(), encoding="utf-8")
+    assert "rail.txt: this looks like a rail profile, given as the wheel (a head 63 mm wide" in _error(r, "wheel")
+    assert isinstance(load_profile(str(r), "rail"), RailProfile)
+    # SIMPACK files without the header type: told apart by their shape (z down: the wheel's flange points down)
+    untyped = reference_text(S1002_FILE).replace("type          =  1", "version.2     =  1")
+    p = tmp_path / "untyped.prr"
+    p.write_text(untyped, encoding="utf-8")
+    assert "this looks like a wheel profile, given as the rail" in _error(p, "rail")
+    # with the header type the header decides
+    q = tmp_path / "typed.prw"
+    q.write_text(reference_text(UIC60_FILE), encoding="utf-8")
+    assert "typed.prw: file is a rail profile (header type = 0), given as the wheel: give it as the rail" in _error(
+        q, "wheel"
+    )
+
+
+def test_mirrored_and_negated_wheels_are_refused(tmp_path):
+    rows = [line.split() for line in wheel_yz_text().splitlines()]
+    m = tmp_path / "mirrored.txt"
+    m.write_text("".join(f"{-float(a)!r} {b}\n" for a, b in rows), encoding="utf-8")
+    assert "the wheel's flange is on the field side" in _error(m) and "mirror" in _error(m)
+    n = tmp_path / "negated.txt"
+    n.write_text("".join(f"{a} {-float(b)!r}\n" for a, b in rows), encoding="utf-8")
+    assert "the wheel's flange points the wrong way (heights negated?)" in _error(n)
+
+
+def test_missing_point_end_is_refused(tmp_path):
+    text = reference_text(S1002_FILE)
+    lines = text.splitlines(keepends=True)
+    end = next(i for i, t in enumerate(lines) if t.strip() == "point.end")
+    p = tmp_path / "no_end.prw"
+    p.write_text("".join(lines[:end] + lines[end + 1 :]), encoding="utf-8")
+    msg = _error(p)
+    assert f"line {end + 1}: 'spline.end' inside the point list: point.end is missing after the last point" in msg
+    assert f"(line {end})" in msg
+    t = tmp_path / "truncated.prw"
+    t.write_text("".join(lines[:end]), encoding="utf-8")
+    assert "the point list of line 39 has no point.end: the file ends inside it (truncated?)" in _error(t)
+    twice = tmp_path / "twice.prw"
+    twice.write_text(text.replace("    point.begin\n", "    point.begin\n    point.begin\n"), encoding="utf-8")
+    assert "line 40: a second point.begin (the first is on line 39)" in _error(twice)
+    orphan = tmp_path / "orphan.prw"
+    orphan.write_text(text.replace("    point.begin\n", "    point.end\n"), encoding="utf-8")
+    assert "line 39: point.end without a point.begin" in _error(orphan)
+    none = tmp_path / "none.prw"
+    none.write_text(wheel_yz_text(), encoding="utf-8")
+    assert "no point.begin ... point.end block" in _error(none)
+
+
+def _utf16(text: str) -> bytes:
+    return text.encode("utf-16")
+
+
+@pytest.mark.parametrize(
+    "name, content, fragment",
+    [
+        ("empty.txt", "", "the file is empty"),
+        ("blank.txt", "\n  \n\t\n", "the file is empty"),
+        ("binary.txt", bytes(range(256)) * 8, "not a text file (binary data, or UTF-16)"),
+        ("utf16.txt", "UTF16", "not a text file"),
+        ("one_point.txt", "1.0 2.0\n", "needs at least 10 data lines, found 1"),
+        ("nan.txt", "NAN@5", "line 6: non-finite value in 'nan 1.0'"),
+        ("inf.prw", "INF@SIMPACK", "non-finite value in"),
+        ("not_monotonic.txt", "REPEAT", "lateral coordinate not monotonic"),
+        ("duplicate_heights.txt", "DUPHEIGHT", "give two heights"),
+        (
+            "extra_columns.txt",
+            "EXTRA",
+            "line 1: expected two numbers, got '60.0000000 -2.6356764 1.0'; remove the extra",
+        ),
+        ("decimal_commas.txt", "COMMA", "line 1: '60,0000000 -2,6356764' has decimal commas; write the numbers with"),
+        ("garbage.txt", "abc def\n" * 20, "line 1: expected two numbers, got 'abc def'"),
+        ("long_line.txt", "1 " + "x" * 10_000 + "\n", "got '1 xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...'"),
+        ("huge.txt", "HUGE", "1000000 lines, too long for a profile file of at most 100000 points"),
+        ("many_points.txt", "MANY", "150000 data lines, more than the limit of 100000 points"),
+        ("many_points.prw", "MANY_SIMPACK", "150425 lines of data, more than the limit of 100000 points"),
+        ("many_points_2.prw", "MANY_SIMPACK_2", "line 100044: more than 100000 points; a profile needs a few thousand"),
+        ("simpack_named_txt.txt", "SIMPACK_TXT", None),
+        ("duplicate_points.txt", "DUP", None),
+    ],
+)
+def test_bad_profile_files_give_one_line(tmp_path, name, content, fragment):
+    wheel = wheel_yz_text()
+    rows = wheel.splitlines(keepends=True)
+    special = {
+        "UTF16": lambda: _utf16(wheel),
+        "NAN@5": lambda: "".join(rows[:5]) + "nan 1.0\n" + "".join(rows[5:]),
+        "INF@SIMPACK": lambda: reference_text(S1002_FILE).replace("6.9225256E+01\t1.5101756E+01", "inf 1"),
+        "REPEAT": lambda: "".join(rows[:50] + [rows[20]] + rows[50:]),
+        "DUPHEIGHT": lambda: "".join(rows[:50] + [rows[49].split()[0] + " 5.0\n"] + rows[50:]),
+        "EXTRA": lambda: "".join(r.rstrip("\n") + " 1.0\n" for r in rows),
+        "COMMA": lambda: wheel.replace(".", ","),
+        "HUGE": lambda: "0.0 0.0\n" * 1_000_000,
+        "MANY": lambda: "".join(f"{-69.0 + 129.0 * i / 150_000:.6f} 0.0\n" for i in range(150_000)),
+        "MANY_SIMPACK": lambda: reference_text(S1002_FILE).replace(
+            "    point.begin\n", "    point.begin\n" + "".join(f"{i * 1e-4:.4f} 0.0\n" for i in range(150_000))
+        ),
+        "MANY_SIMPACK_2": lambda: reference_text(S1002_FILE).replace(
+            "    point.begin\n", "    point.begin\n" + "".join(f"{i * 1e-4:.4f} 0.0\n" for i in range(99_700))
+        ),
+        "SIMPACK_TXT": lambda: reference_text(S1002_FILE),
+        "DUP": lambda: "".join(rows[:50] + [rows[49]] + rows[50:]),
+    }
+    data = special[content]() if isinstance(content, str) and content in special else content
+    p = tmp_path / name
+    (p.write_bytes if isinstance(data, bytes) else p.write_text)(data)
+    import time
+
+    t0 = time.perf_counter()
+    if fragment is None:  # accepted: a SIMPACK file of any name, exact duplicate points dropped
+        assert load_profile(str(p), "wheel").height_at(-0.055) == pytest.approx(0.028, abs=1e-6)
+    else:
+        msg = _error(p)
+        assert fragment in msg, msg
+    assert time.perf_counter() - t0 < 10.0  # parsing 100 000 points takes about 2 s
+
+
+def test_missing_files_directories_and_devices_give_one_line(tmp_path):
+    assert _error(tmp_path / "missing.prw").endswith("missing.prw: no such file")
+    assert _error(tmp_path / "sub" / "missing.txt", "rail").endswith("missing.txt: no such file")
+    d = tmp_path / "profiles.prw"
+    d.mkdir()
+    assert _error(d).endswith("profiles.prw: is a directory, not a profile file")
+    if Path("/dev/null").exists():
+        from railsim.contact.profiles import ProfileError
+
+        with pytest.raises(ProfileError, match=r"/dev/null: not a regular file"):
+            load_profile("/dev/null", "rail")
+    from railsim.contact.profiles import ProfileError
+
+    with pytest.raises(ProfileError, match="no such file"):
+        read_yz(tmp_path / "nope.txt")
+    with pytest.raises(ProfileError, match="is a directory"):
+        read_simpack(d)
+    # larger than any profile file: refused from its size, before reading (a sparse file)
+    from railsim.contact.profiles import MAX_FILE_BYTES
+
+    big = tmp_path / "big.txt"
+    with big.open("wb") as fh:
+        fh.truncate(MAX_FILE_BYTES + 1)
+    assert "big.txt: larger than 64 MiB, too large for a profile file" in _error(big)
+    # an unknown name that is not a path still lists the valid names
+    with pytest.raises(ProfileError, match=r"unknown rail profile 'UIC61': expected one of 60E1, UIC60"):
+        load_profile("UIC61", "rail")
+
+
+def test_generators_and_classes_refuse_implausible_sizes():
+    from railsim.contact.profiles import ProfileError
+
+    with pytest.raises(ProfileError, match=r"s1002: 1e\+09 samples, expected 10 to 100000: use fewer samples"):
+        s1002(n=10**9)
+    with pytest.raises(ProfileError, match=r"rail_60e1: .* samples, expected 10 to 100000: use a larger spacing"):
+        rail_60e1(spacing=1e-9)
+    with pytest.raises(ProfileError, match="conical"):
+        conical(0.1, n=10**9)
+    s = np.linspace(-70.0, 60.0, 50)  # millimetres given as metres
+    with pytest.raises(ProfileError, match=r"WheelProfile 'w': s reaches 70 m.*millimetres given as metres"):
+        WheelProfile("w", s, np.zeros(50))

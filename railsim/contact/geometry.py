@@ -23,6 +23,11 @@ are solved at once with NumPy.
 Frames: track coordinates Y to the right, Z up, origin at the track centre
 at the rail-top level; the model's conventions (z down, roll positive when
 the right side goes down) are applied when the table is made.
+
+Errors: a pair without a contact geometry (no roll puts both wheels on their
+rails, a rail too shallow for the gauge, a non-finite result) and a search
+beyond the grid and memory limits raise :class:`ContactGeometryError`, an
+:class:`~railsim.errors.InputError` with one line naming the pair.
 """
 
 from __future__ import annotations
@@ -34,11 +39,27 @@ import numpy as np
 from railsim.contact.hertz import hertz_semi_axes_array
 from railsim.contact.kalker import kalker_coefficients
 from railsim.contact.tables import ContactTable
+from railsim.errors import InputError
+from railsim.limits import memory_budget
 
 #: Gauge is measured this far below the rail top [m] (EN 13848 / benchmark).
 GAUGE_DEPTH = 0.014
 #: Width of the local fits that give slopes and curvatures of sampled profiles [m].
 DERIVATIVE_WINDOW = 0.6e-3
+#: Most points of a resampled wheel or rail profile (0.2 m at the default 10 um step is 20 000).
+MAX_GRID_POINTS = 1_000_000
+# The contact search keeps about eight arrays of (lateral displacements x searched wheel points) float64
+# values alive at once (the default table, 3001 x 693, needs 0.13 GB); it must fit railsim.limits.memory_budget().
+#: Largest wheelset lateral displacement [m]: the flanges touch the rails at about 8 mm.
+MAX_DISPLACEMENT = 0.1
+
+
+class ContactGeometryError(InputError):
+    """No contact geometry exists for the profile pair (or it would not fit the memory budget).
+
+    A bad input, not a numerical accident: the message names the pair (and
+    the lateral displacement where the geometry failed) and what to check.
+    """
 
 
 @dataclass(frozen=True)
@@ -97,12 +118,22 @@ class ContactGeometry:
         return out
 
 
-def _rail_track(rail_u: np.ndarray, rail_h: np.ndarray, track: Track) -> tuple[np.ndarray, np.ndarray]:
-    """Right rail in track coordinates: (Y, Z) with its gauge point at gauge/2."""
+def _rail_track(
+    rail_u: np.ndarray, rail_h: np.ndarray, track: Track, pair: str = "", rail: str = "rail"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Right rail in track coordinates: (Y, Z) with its gauge point at gauge/2.
+
+    ``pair`` and ``rail`` name the pair and the rail in the error message.
+    """
     gauge_side = rail_u < rail_u[np.argmax(rail_h)]
     u_g, h_g = rail_u[gauge_side], rail_h[gauge_side]
     if h_g.size < 2 or h_g.min() > -GAUGE_DEPTH:
-        raise ValueError("rail profile: its gauge side does not reach 14 mm below the rail top")
+        reach = -1e3 * float(h_g.min()) if h_g.size else 0.0
+        raise ContactGeometryError(
+            f"contact geometry {pair}: rail {rail!r}: its gauge side reaches only {reach:.3g} mm below the rail top"
+            f" (canted), but the gauge is measured {1e3 * GAUGE_DEPTH:g} mm below it: give the rail profile down"
+            " to at least 15 mm on the gauge side (u < 0), with the head pointing up"
+        )
     # innermost crossing of the gauge depth on the gauge side
     k = np.nonzero(h_g >= -GAUGE_DEPTH)[0][0]
     if k == 0:
@@ -111,6 +142,17 @@ def _rail_track(rail_u: np.ndarray, rail_h: np.ndarray, track: Track) -> tuple[n
         t = (-GAUGE_DEPTH - h_g[k - 1]) / (h_g[k] - h_g[k - 1])
         u_gauge = u_g[k - 1] + t * (u_g[k] - u_g[k - 1])
     return rail_u - u_gauge + 0.5 * track.gauge, rail_h
+
+
+def _grid(start: float, stop: float, step: float, what: str, step_name: str) -> np.ndarray:
+    """``np.arange(start, stop, step)``, refused beyond :data:`MAX_GRID_POINTS` points before allocating."""
+    n = (stop - start) / step
+    if not n <= MAX_GRID_POINTS:
+        raise ContactGeometryError(
+            f"{what} resampled at {step:g} m would have {n:.3g} points, more than the limit of {MAX_GRID_POINTS}:"
+            f" use a larger {step_name}"
+        )
+    return np.arange(start, stop, step)
 
 
 def _refine(values: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -126,19 +168,27 @@ def _refine(values: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return k + t, f1 - 0.25 * (f0 - f2) * t
 
 
-def smooth_derivatives(x: np.ndarray, f: np.ndarray, window: float) -> tuple[np.ndarray, np.ndarray]:
+def smooth_derivatives(
+    x: np.ndarray, f: np.ndarray, window: float, what: str = "profile"
+) -> tuple[np.ndarray, np.ndarray]:
     """Slope and curvature of a sampled curve on a uniform grid (local cubic least squares).
 
     Profiles read from files carry rounding noise that plain second
     differences amplify; a local cubic least-squares fit over ``window`` [m]
     (Savitzky–Golay) gives derivatives that are exact for polynomial
     profiles up to degree three.  Near the ends the fit is one-sided.
+    ``what`` names the curve in the error message.
     """
+    if x.size < 5:
+        raise ContactGeometryError(f"{what}: {x.size} samples are too few for its slope and curvature")
     h = x[1] - x[0]
     half = max(2, int(round(window / h / 2)))
     n = f.size
     if n < 2 * half + 1:
-        raise ValueError("profile too short for its derivatives")
+        raise ContactGeometryError(
+            f"{what}: {n} samples over {1e3 * (x[-1] - x[0]):.3g} mm are too few for its slope and curvature"
+            f" (a fit over {1e3 * window:g} mm needs {2 * half + 1}): the profile is too narrow"
+        )
     t = np.arange(-half, half + 1, dtype=float)
     V = np.vander(t, 4, increasing=True)  # columns 1, t, t^2, t^3
     P = np.linalg.pinv(V)  # rows: coefficients c0..c3 of the local fit
@@ -160,7 +210,9 @@ class _Side:
     then on a fine window around the coarse minimum, refined by a parabola.
     """
 
-    def __init__(self, s, height, r0, tape, rail_Y, rail_Z, mirror: float, rail_step: float, coarse: int) -> None:
+    def __init__(
+        self, s, height, r0, tape, rail_Y, rail_Z, mirror: float, rail_step: float, coarse: int, pair: str = ""
+    ) -> None:
         self.s = s  # fine wheel grid
         self.height = height
         self.r0 = r0
@@ -169,9 +221,9 @@ class _Side:
         self.coarse = np.arange(0, s.size, coarse)
         self.window = np.arange(-coarse - 1, coarse + 2)
         # resample the right rail, then mirror it exactly for the left side
-        Yg = np.arange(rail_Y[0], rail_Y[-1], rail_step)
+        Yg = _grid(rail_Y[0], rail_Y[-1], rail_step, f"contact geometry {pair}: the rail", "wheel_step")
         Zg = np.interp(Yg, rail_Y, rail_Z)
-        slope, curv = smooth_derivatives(Yg, Zg, DERIVATIVE_WINDOW)
+        slope, curv = smooth_derivatives(Yg, Zg, DERIVATIVE_WINDOW, f"contact geometry {pair}: the rail")
         if mirror < 0:
             Yg, Zg, slope, curv = -Yg[::-1], Zg[::-1], -slope[::-1], curv[::-1]
         self.rail_Y, self.rail_Z, self.rail_slope = Yg, Zg, slope
@@ -207,12 +259,21 @@ class _Side:
         return gmin, dZ - slope * dY, frac, g_coarse
 
 
-def _solve_roll(left: _Side, right: _Side, y: np.ndarray, phi: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+def _solve_roll(
+    left: _Side, right: _Side, y: np.ndarray, phi: np.ndarray, lo: np.ndarray, hi: np.ndarray, pair: str = ""
+) -> None:
     """Roll angles (in place) at which both wheels touch: gap_L(phi) = gap_R(phi).
 
     Safeguarded Newton on the bracket [lo, hi]; the derivative of each
     minimum gap follows from the envelope theorem.  Only displacements that
     have not converged are iterated.
+
+    Raises
+    ------
+    ContactGeometryError
+        When some displacements have not converged after 80 iterations (no
+        roll in +-0.1 rad puts both wheels on their rails), naming ``pair``
+        and the displacements.
     """
     rows = np.arange(y.size)
     for _ in range(80):
@@ -232,7 +293,13 @@ def _solve_roll(left: _Side, right: _Side, y: np.ndarray, phi: np.ndarray, lo: n
             new = pa - h / dh
         bad = ~np.isfinite(new) | (dh >= 0) | (new <= lo[rows]) | (new >= hi[rows])
         phi[rows] = np.where(bad, 0.5 * (lo[rows] + hi[rows]), new)
-    raise RuntimeError(f"contact geometry: the roll did not converge at {rows.size} lateral displacements")
+    bad = np.sort(y[rows])
+    where = "y = " + ", ".join(f"{1e3 * v:+.4g}" for v in bad[:4]) + (", ..." if bad.size > 4 else "") + " mm"
+    raise ContactGeometryError(
+        f"contact geometry {pair}: no wheelset roll puts both wheels on their rails at {where}"
+        f" ({rows.size} of {y.size} lateral displacements): check that the profiles are a smooth wheel and rail,"
+        " the right way up, and that the gauge and flange-back spacing fit them, or reduce the lateral range"
+    )
 
 
 def contact_geometry(
@@ -281,31 +348,58 @@ def contact_geometry(
         adds the contact shift r_0·φ along the axle (Δr = 2λ(y cos φ + h sin φ)
         for knife-edge rails, h the axle height).
     description : str
-        Name of the pair, e.g. ``S1002/60E1 1:40``.
+        Name of the pair, e.g. ``S1002/60E1 1:40`` (default from the profile
+        names and the inclination); it names the pair in error messages.
 
     Returns
     -------
     ContactGeometry
+
+    Raises
+    ------
+    ContactGeometryError
+        One line naming the pair: no roll puts both wheels on their rails at
+        some displacement (naming them), the rail does not reach the gauge
+        depth, a non-finite or non-positive result, a grid beyond
+        :data:`MAX_GRID_POINTS` points, or a contact search beyond
+        the memory budget (:func:`railsim.limits.memory_budget`).
     """
     from railsim.contact.profiles import cant
 
-    y = np.asarray(y, dtype=float)
+    pair = description or f"{wheel.name}/{rail.name}" + (
+        f" 1:{1 / track.inclination:g}" if track.inclination > 0 else ""
+    )
+    y = _checked_displacements(y, pair)
+    wheel_step, coarse = float(wheel_step), int(coarse)
+    if not (np.isfinite(wheel_step) and wheel_step > 0.0 and coarse >= 1):
+        raise ContactGeometryError(
+            f"contact geometry {pair}: wheel_step must be > 0 m and coarse >= 1, got {wheel_step!r} and {coarse!r}"
+        )
     r0 = float(wheel.nominal_radius)
     ru, rh = cant(rail, track.inclination)
-    rail_Y, rail_Z = _rail_track(np.asarray(ru), np.asarray(rh), track)
+    rail_Y, rail_Z = _rail_track(np.asarray(ru), np.asarray(rh), track, pair, rail.name)
     # wheel points that can touch: from the flange back to the field side
-    s = np.arange(wheel.s[0], wheel.s[-1], wheel_step)
+    s = _grid(wheel.s[0], wheel.s[-1], wheel_step, f"contact geometry {pair}: the wheel", "wheel_step")
+    searched = s.size // coarse + 2 * coarse + 3  # wheel points of the coarse search and of its fine window
+    needed = 8.0 * 8.0 * y.size * searched  # bytes: about eight float64 arrays (y x searched points) at once
+    budget = memory_budget()
+    if needed > budget:
+        raise ContactGeometryError(
+            f"contact geometry {pair}: the contact search over {y.size} lateral displacements x {searched} wheel"
+            f" points would need {needed / 1024**3:.3g} GiB, over the {budget / 1024**3:g} GiB memory budget:"
+            " use fewer lateral displacements (table points) or a larger wheel_step"
+        )
     height = np.asarray(wheel.height_at(s), dtype=float)
-    wheel_slope, wheel_curv = smooth_derivatives(s, height, DERIVATIVE_WINDOW)
+    wheel_slope, wheel_curv = smooth_derivatives(s, height, DERIVATIVE_WINDOW, f"contact geometry {pair}: the wheel")
     tape = 0.5 * track.flange_back_spacing + wheel.flange_back
-    right = _Side(s, height, r0, tape, rail_Y, rail_Z, +1.0, wheel_step, coarse)
-    left = _Side(s, height, r0, tape, rail_Y, rail_Z, -1.0, wheel_step, coarse)
+    right = _Side(s, height, r0, tape, rail_Y, rail_Z, +1.0, wheel_step, coarse, pair)
+    left = _Side(s, height, r0, tape, rail_Y, rail_Z, -1.0, wheel_step, coarse, pair)
 
     # roll: root of gap_L(phi) - gap_R(phi); decreasing in phi (phi > 0 lifts the right wheel)
     phi = np.zeros_like(y)
     lo, hi = np.full_like(y, -0.1), np.full_like(y, 0.1)
     if roll_coupling:
-        _solve_roll(left, right, y, phi, lo, hi)
+        _solve_roll(left, right, y, phi, lo, hi, pair)
     else:
         gl, _, fl, _ = left.gap(y, phi)
         gr, _, fr, _ = right.gap(y, phi)
@@ -380,19 +474,62 @@ def contact_geometry(
         roll=-roll_geo,
         height=-(axle - axle[k0]),
         normal_load=normal_load,
-        description=description
-        or f"{wheel.name}/{rail.name}" + (f" 1:{1 / track.inclination:g}" if track.inclination > 0 else ""),
+        description=pair,
         nominal_radius=r0,
         contact_spacing=0.5 * (R.Y - L.Y).mean(),
     )
+    _check_result(geom)
     for side, c in (("left", L), ("right", R)):
         A = np.cos(c.angle) / (2 * c.radius)
         B = 0.5 * (c.curvature_wheel + c.curvature_rail)
         B = np.maximum(B, 0.05 * A)  # conformal contact: keep a (long) ellipse
-        a, b = hertz_semi_axes_array(normal_load, A, B, young_modulus, poisson)
+        try:
+            a, b = hertz_semi_axes_array(normal_load, A, B, young_modulus, poisson)
+        except ValueError as exc:
+            raise ContactGeometryError(f"contact geometry {pair}: {side} contact ellipse: {exc}") from None
         setattr(geom, f"a_{side}", np.asarray(a))
         setattr(geom, f"b_{side}", np.asarray(b))
     return geom
+
+
+def _checked_displacements(y: object, pair: str) -> np.ndarray:
+    """The lateral displacements as a finite 1-D float array within :data:`MAX_DISPLACEMENT`."""
+    try:
+        arr = np.asarray(y, dtype=float)
+    except (TypeError, ValueError):
+        raise ContactGeometryError(f"contact geometry {pair}: the lateral displacements are not numbers") from None
+    if arr.ndim != 1 or arr.size == 0:
+        raise ContactGeometryError(f"contact geometry {pair}: the lateral displacements must be a non-empty 1-D grid")
+    if not np.all(np.isfinite(arr)) or np.max(np.abs(arr)) > MAX_DISPLACEMENT:
+        raise ContactGeometryError(
+            f"contact geometry {pair}: the lateral displacements must be finite and within"
+            f" +-{MAX_DISPLACEMENT:g} m (the flanges touch at about 8 mm)"
+        )
+    return arr
+
+
+def _check_result(geom: ContactGeometry) -> None:
+    """Refuse a geometry with non-finite values or a rolling radius <= 0 (naming the first displacement)."""
+    channels = {
+        "rolling radius": np.concatenate((geom.left.radius, geom.right.radius)),
+        "contact angle": np.concatenate((geom.left.angle, geom.right.angle)),
+        "curvature": np.concatenate(
+            (geom.left.curvature_wheel, geom.right.curvature_wheel, geom.left.curvature_rail, geom.right.curvature_rail)
+        ),
+        "roll": geom.roll,
+        "axle height": geom.height,
+    }
+    for name, values in channels.items():  # each a concatenation of arrays over the y grid
+        bad = ~np.isfinite(values)
+        if name == "rolling radius":
+            bad |= ~(values > 0.0)
+        if bad.any():
+            at = 1e3 * geom.y[int(np.argmax(bad)) % geom.y.size]
+            raise ContactGeometryError(
+                f"contact geometry {geom.description}: the {name} is not finite"
+                + (" or not positive" if name == "rolling radius" else "")
+                + f" at y = {at:+.4g} mm: check the profiles and the nominal radius"
+            )
 
 
 def geometry_table(geom: ContactGeometry, poisson: float = 0.3, centre_radius: float | None = None) -> ContactTable:

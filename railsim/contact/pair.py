@@ -12,14 +12,24 @@ process: loading the vehicle twice does not recompute the table.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
 from railsim.contact.conicity import conicity_curve
-from railsim.contact.geometry import ContactGeometry, Track, contact_geometry, geometry_table
+from railsim.contact.geometry import (
+    MAX_DISPLACEMENT,
+    ContactGeometry,
+    ContactGeometryError,
+    Track,
+    contact_geometry,
+    geometry_table,
+)
 from railsim.contact.tables import ContactTable
+from railsim.errors import InputError
 
 #: The paper's LMA/CHN60 profiles are not public; this pair stands in for them.
 DEFAULT_PAIR = ("S1002", "60E1")
@@ -28,6 +38,8 @@ CONICITY_AMPLITUDES = tuple(k * 1e-3 for k in range(1, 9))
 #: Lateral range and size of the runtime table.
 TABLE_HALF_RANGE = 0.015
 TABLE_POINTS = 3001
+#: Most points of a table (0.3 um steps over +-15 mm); the contact search also has a memory budget.
+MAX_TABLE_POINTS = 100_001
 
 
 @dataclass(frozen=True)
@@ -56,11 +68,11 @@ def parse_inclination(text: str | float) -> float:
             else:
                 value = float(t)
         except (ValueError, ZeroDivisionError):
-            raise ValueError(f"rail inclination {text!r}: expected e.g. 1/40") from None
+            raise InputError(f"rail inclination {text!r}: expected e.g. 1/40") from None
     if value > 1:  # "40" means 1:40
         value = 1.0 / value
     if not 0 <= value < 0.2:
-        raise ValueError(f"rail inclination {text!r}: expected a small slope such as 1/40")
+        raise InputError(f"rail inclination {text!r}: expected a small slope such as 1/40")
     return value
 
 
@@ -102,10 +114,35 @@ def profile_pair(
         Elastic constants.
     half_range, points : float, int
         The table covers y in [-half_range, half_range] with ``points`` points.
+
+    Raises
+    ------
+    ProfileError
+        For an unknown name or a bad profile file (one line naming the file).
+    ContactGeometryError
+        When the pair has no contact geometry or conicity curve, or the table
+        would exceed :data:`MAX_TABLE_POINTS` or the memory budget (one line
+        naming the pair).
+
+    Notes
+    -----
+    A profile file is memoised by path, size, modification time and content,
+    so an edited file is read again.
     """
+    if not 2 <= points <= MAX_TABLE_POINTS:
+        raise ContactGeometryError(
+            f"profile pair {wheel}/{rail}: points must lie in [2, {MAX_TABLE_POINTS}], got {points!r}: use fewer"
+            " table points"
+        )
+    if not 0.0 < half_range <= MAX_DISPLACEMENT:
+        raise ContactGeometryError(
+            f"profile pair {wheel}/{rail}: half_range must lie in (0, {MAX_DISPLACEMENT:g}] m, got {half_range!r}"
+        )
     return _pair(
         wheel,
         rail,
+        _file_stamp(wheel),
+        _file_stamp(rail),
         float(inclination),
         float(gauge),
         float(flange_back_spacing),
@@ -118,10 +155,32 @@ def profile_pair(
     )
 
 
+def _file_stamp(spec: str) -> tuple[int, int, str] | None:
+    """(size, modification time, content digest) of the profile file ``spec``; None for a name.
+
+    The digest tells an edited file from the memoised one even within one
+    modification-time tick; files too large to be read as a profile get none
+    (they are refused when read).
+    """
+    from railsim.contact.profiles import MAX_FILE_BYTES
+
+    path = Path(spec.strip()).expanduser()
+    try:
+        st = path.stat()
+        digest = (
+            hashlib.blake2b(path.read_bytes()).hexdigest() if path.is_file() and st.st_size <= MAX_FILE_BYTES else ""
+        )
+    except (OSError, ValueError):
+        return None
+    return st.st_size, st.st_mtime_ns, digest
+
+
 @lru_cache(maxsize=16)
 def _pair(
     wheel: str,
     rail: str,
+    wheel_stamp: tuple[int, int, str] | None,
+    rail_stamp: tuple[int, int, str] | None,
     inclination: float,
     gauge: float,
     flange_back_spacing: float,
@@ -132,7 +191,10 @@ def _pair(
     half_range: float,
     points: int,
 ) -> PairResult:
-    """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry."""
+    """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry.
+
+    ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.
+    """
     from railsim.contact.profiles import load_profile
 
     y = np.linspace(-half_range, half_range, points)
@@ -153,10 +215,19 @@ def _pair(
         poisson=poisson,
         description=description,
     )
-    table = geometry_table(geom, poisson, centre_radius=nominal_radius)
+    try:
+        table = geometry_table(geom, poisson, centre_radius=nominal_radius)
+    except ValueError as exc:
+        raise ContactGeometryError(f"contact geometry {description}: the runtime table: {exc}") from None
     e = geom.contact_spacing
     amplitudes = [a for a in CONICITY_AMPLITUDES if a < 0.95 * half_range]  # the orbit must fit the table
-    curve = conicity_curve(y, geom.delta_r, np.array(amplitudes), nominal_radius, e)
+    try:
+        curve = conicity_curve(y, geom.delta_r, np.array(amplitudes), nominal_radius, e)
+    except ValueError as exc:
+        raise ContactGeometryError(
+            f"contact geometry {description}: no equivalent conicity: {exc}; the rolling-radius difference of this"
+            " pair does not restore the wheelset: check that the profiles are a smooth wheel and rail"
+        ) from None
     return PairResult(geom, table, dict(zip(amplitudes, map(float, curve), strict=True)))
 
 

@@ -29,6 +29,18 @@ lazily and cached on the (immutable) profile.  Outside the tabulated range the
 interpolants extrapolate their end polynomials; callers should stay inside
 ``[s[0], s[-1]]`` (``[u[0], u[-1]]``).
 
+Errors
+------
+Every bad profile raises :class:`ProfileError` (an
+:class:`~railsim.errors.InputError`, hence a ``ValueError``) with one line
+naming the file (and line) and what to do.  The file readers check sizes
+before allocating (:data:`MAX_FILE_BYTES`, :data:`MAX_PROFILE_POINTS`), the
+magnitudes and extents of the points (a wrong length unit shows as a profile
+spanning metres or fractions of a millimetre), that the profile is smooth,
+and that its shape is that of the requested kind (a broad rail head pointing
+up, a narrow wheel flange on the flange side pointing up), so that a wheel
+file given as the rail is refused.
+
 Reference-file mapping (verified by ``tests/test_profiles.py``)
 ----------------------------------------------------------------
 SIMPACK profile files use a track-frame z axis pointing **down**.
@@ -71,7 +83,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 from scipy.optimize import brentq
 
+from railsim.errors import InputError
+
 __all__ = [
+    "ProfileError",
     "WheelProfile",
     "RailProfile",
     "S1002Section",
@@ -95,6 +110,19 @@ Kind = Literal["wheel", "rail"]
 
 _MIN_POINTS = 10
 
+#: Largest |coordinate| [m] of a profile point: profiles are measured from the tape circle or the
+#: rail-head centre line and span well under a metre.
+MAX_COORDINATE = 1.0
+#: Most points of one profile (a measured profile has a few thousand; 0.05 mm spacing over 130 mm
+#: is 2600).  Bounds the memory and time of reading and interpolating a file.
+MAX_PROFILE_POINTS = 100_000
+#: Largest profile file read [bytes] (the benchmark files are 15 kB).
+MAX_FILE_BYTES = 64 * 1024**2
+
+
+class ProfileError(InputError):
+    """A bad wheel or rail profile: the one-line message names the file (and line) and what to do."""
+
 
 # ---------------------------------------------------------------------------
 # Profile classes
@@ -102,19 +130,39 @@ _MIN_POINTS = 10
 
 
 def _checked_array(owner: str, field: str, value: object) -> np.ndarray:
-    """Return ``value`` as a read-only 1-D float64 array or raise a one-line ValueError."""
+    """Return ``value`` as a read-only 1-D float64 array or raise a one-line :class:`ProfileError`."""
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}: {field} is not a numeric array ({exc})") from None
+        raise ProfileError(f"{owner}: {field} is not a numeric array ({exc})") from None
     if arr.ndim != 1:
-        raise ValueError(f"{owner}: {field} must be 1-D, got shape {arr.shape}")
+        raise ProfileError(f"{owner}: {field} must be 1-D, got shape {arr.shape}")
     if arr.size < _MIN_POINTS:
-        raise ValueError(f"{owner}: {field} needs at least {_MIN_POINTS} points, got {arr.size}")
+        raise ProfileError(f"{owner}: {field} needs at least {_MIN_POINTS} points, got {arr.size}")
+    if arr.size > MAX_PROFILE_POINTS:
+        raise ProfileError(
+            f"{owner}: {field} has {arr.size} points, more than the limit of {MAX_PROFILE_POINTS}:"
+            " use a coarser spacing"
+        )
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{owner}: {field} contains non-finite values")
+        raise ProfileError(f"{owner}: {field} contains non-finite values")
+    big = float(np.max(np.abs(arr)))
+    if big > MAX_COORDINATE:
+        raise ProfileError(
+            f"{owner}: {field} reaches {big:.6g} m, but profile coordinates are metres within"
+            f" {MAX_COORDINATE:g} m of the tape circle or rail centre line (millimetres given as metres?)"
+        )
     arr.setflags(write=False)
     return arr
+
+
+def _check_sample_count(owner: str, n: float, advice: str = "use fewer samples") -> None:
+    """Refuse a generated profile of fewer than 10 or more than :data:`MAX_PROFILE_POINTS` samples."""
+    if not _MIN_POINTS <= n <= MAX_PROFILE_POINTS:
+        raise ProfileError(
+            f"{owner}: {n:.6g} samples, expected {_MIN_POINTS} to {MAX_PROFILE_POINTS}"
+            + (f": {advice}" if n > MAX_PROFILE_POINTS else "")
+        )
 
 
 def _as_output(x: ArrayLike, y: np.ndarray) -> ArrayLike:
@@ -173,10 +221,10 @@ class _ProfileCurve:
 
 def _validate_pair(owner: str, xname: str, x: np.ndarray, h: np.ndarray) -> None:
     if x.size != h.size:
-        raise ValueError(f"{owner}: {xname} and height differ in length ({x.size} vs {h.size})")
+        raise ProfileError(f"{owner}: {xname} and height differ in length ({x.size} vs {h.size})")
     if np.any(np.diff(x) <= 0.0):
         i = int(np.argmax(np.diff(x) <= 0.0))
-        raise ValueError(f"{owner}: {xname} must be strictly increasing (index {i + 1}: {x[i + 1]!r} <= {x[i]!r})")
+        raise ProfileError(f"{owner}: {xname} must be strictly increasing (index {i + 1}: {x[i + 1]!r} <= {x[i]!r})")
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,10 +264,10 @@ class WheelProfile(_ProfileCurve):
         _validate_pair(owner, "s", s, h)
         r0 = float(self.nominal_radius)
         if not (math.isfinite(r0) and r0 > 0.0):
-            raise ValueError(f"{owner}: nominal_radius must be finite and > 0, got {self.nominal_radius!r}")
+            raise ProfileError(f"{owner}: nominal_radius must be finite and > 0, got {self.nominal_radius!r}")
         fb = float(self.flange_back)
         if not math.isfinite(fb):
-            raise ValueError(f"{owner}: flange_back must be finite, got {self.flange_back!r}")
+            raise ProfileError(f"{owner}: flange_back must be finite, got {self.flange_back!r}")
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "height", h)
         object.__setattr__(self, "nominal_radius", r0)
@@ -343,7 +391,7 @@ def s1002_radius_increment_mm(S: ArrayLike) -> ArrayLike:
     """
     Sa = np.asarray(S, dtype=float)
     if np.any((Sa < -70.0) | (Sa > 60.0)) or not np.all(np.isfinite(Sa)):
-        raise ValueError("S1002: S must lie in [-70, 60] mm")
+        raise ProfileError("S1002: S must lie in [-70, 60] mm")
     out = np.empty_like(Sa)
     done = np.zeros(Sa.shape, dtype=bool)
     for sec in S1002_SECTIONS:  # A first: its upper bound 60 is inclusive
@@ -379,8 +427,7 @@ def s1002(nominal_radius: float = 0.46, n: int = 2601, name: str = "S1002") -> W
     and 1.2e-4 mm (C/D, S = -35) between adjacent sections; all other bounds
     meet within 1e-7 mm.
     """
-    if n < _MIN_POINTS:
-        raise ValueError(f"s1002: n must be >= {_MIN_POINTS}, got {n}")
+    _check_sample_count("s1002", n)
     S = np.linspace(-70.0, 60.0, int(n))
     F = s1002_radius_increment_mm(S)
     return WheelProfile(name, S * 1e-3, F * 1e-3, nominal_radius, S1002_FLANGE_BACK)
@@ -415,9 +462,10 @@ def conical(
     """
     lam = float(conicity)
     if not math.isfinite(lam):
-        raise ValueError(f"conical: conicity must be finite, got {conicity!r}")
+        raise ProfileError(f"conical: conicity must be finite, got {conicity!r}")
     if not width > 0.0:
-        raise ValueError(f"conical: width must be > 0, got {width!r}")
+        raise ProfileError(f"conical: width must be > 0, got {width!r}")
+    _check_sample_count("conical", n)
     s = np.linspace(-flange_back, width - flange_back, int(n))
     return WheelProfile(f"conical {lam:g}", s, -lam * s, nominal_radius, flange_back)
 
@@ -517,9 +565,13 @@ def rail_60e1(spacing: float = 5e-5, depth: float = 0.020, name: str = "60E1") -
     geo = _head_geometry()
     depth_mm = float(depth) * 1e3
     if not depth_mm > -geo.z_corner_end:
-        raise ValueError(f"rail_60e1: depth must exceed {-geo.z_corner_end / 1e3:.5f} m, got {depth!r}")
+        raise ProfileError(f"rail_60e1: depth must exceed {-geo.z_corner_end / 1e3:.5f} m, got {depth!r}")
     if not spacing > 0.0:
-        raise ValueError(f"rail_60e1: spacing must be > 0, got {spacing!r}")
+        raise ProfileError(f"rail_60e1: spacing must be > 0, got {spacing!r}")
+    if not depth_mm < 100.0:
+        raise ProfileError(f"rail_60e1: depth must be below 0.1 m (the head only), got {depth!r}")
+    # the arc length of a head cut at most 0.1 m deep is below 0.3 m
+    _check_sample_count("rail_60e1", 0.3 / spacing, advice="use a larger spacing")
     u_end = geo.u_corner_end + (depth_mm + geo.z_corner_end) * _FLANK_INCLINATION
     # Equal arc-length steps (not equal u steps): the R13 corners and the flanks are steep, and equal
     # u steps would leave ~1 mm chords there.  u(arc length) comes from a 1 um auxiliary grid.
@@ -600,7 +652,7 @@ def cant(
         return uc - u_top, zc - z_top
     if origin == "centre":
         return uc, zc - z_top
-    raise ValueError(f"cant: origin must be 'centre' or 'top', got {origin!r}")
+    raise ProfileError(f"cant: origin must be 'centre' or 'top', got {origin!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -610,28 +662,277 @@ def cant(
 _UNIT_FACTORS = {"mm": 1e-3, "m": 1.0}  # metres per file unit
 _SPLIT = re.compile(r"[,\s]+")
 _COMMENT = re.compile(r"[#!]")
+_DECIMAL_COMMA = re.compile(r"\d,\d")
+# Bytes that never occur in a text file (tab, line feed, vertical tab, form feed and return do).
+_CONTROL_BYTES = bytes([*range(0, 9), *range(14, 32), 127])
+# Suffixes that make a profile name a file path even when the file does not exist.
+_PROFILE_SUFFIXES = (".prw", ".prr", ".txt", ".dat", ".csv", ".prf", ".whe", ".rai")
+
+#: Plausible lateral extent of a profile [m]: a wheel tread profile spans about 0.1-0.2 m, a rail
+#: head 0.07-0.1 m.  Outside these bounds the file's length unit is wrong (mm read as m, or m as mm).
+MIN_LATERAL_EXTENT = 5e-3
+MAX_LATERAL_EXTENT = 0.5
+#: Largest height range of a profile [m] (a flange is about 30 mm high, a rail head some 40 mm deep).
+MAX_HEIGHT_EXTENT = 0.2
+
+# Shape: the width of the top of the graph 5 mm below its highest point is 63 mm for a rail head
+# (60E1 and the benchmark UIC60, canted or not) and 20.5 mm for the S1002 flange (and every
+# flanged cone), so 35 mm tells a head from a flange.
+_SHAPE_DEPTH = 5e-3
+_HEAD_MIN_WIDTH = 35e-3
+# Smoothness: the total turning of the profile's direction along 1 mm chords is 3.0 rad for the
+# rail files and generators and 3.6-4.0 rad for the S1002 wheels; noise of 0.05 mm (or steps of
+# 0.1 mm and more) gives 10 rad and more.  A turn of more than 2 rad (115 degrees) between two
+# chords is a spike, not a corner of a real profile.
+_TURNING_STEP = 1e-3
+_MAX_TURNING = 10.0
+_MAX_CHORD_TURN = 2.0
 
 
 def _unit_factor(where: str, units: str) -> float:
     try:
         return _UNIT_FACTORS[units]
     except KeyError:
-        raise ValueError(f"{where}: units must be 'mm' or 'm', got {units!r}") from None
+        raise ProfileError(f"{where}: units must be 'mm' or 'm', got {units!r}") from None
+
+
+def _show(text: str, limit: int = 40) -> str:
+    """``repr`` of a (stripped) file line for a message, cut to ``limit`` characters."""
+    text = text.strip()
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def _exists(path: Path) -> bool:
+    """``path.exists()``, False for names the operating system cannot look up (NUL bytes, too long)."""
+    try:
+        return path.exists()
+    except (OSError, ValueError):
+        return False
+
+
+def _read_lines(path: Path) -> list[str]:
+    """The text lines of a profile file.
+
+    Parameters
+    ----------
+    path : Path
+        The profile file.
+
+    Returns
+    -------
+    list of str
+        The lines, without line ends (UTF-8; a byte-order mark is dropped and
+        undecodable bytes are replaced).
+
+    Raises
+    ------
+    ProfileError
+        For a missing file, a directory or other non-regular file, an unreadable
+        file, an empty file, a file larger than :data:`MAX_FILE_BYTES` or of
+        more than twice :data:`MAX_PROFILE_POINTS` lines, or a binary
+        (non-text) file.
+    """
+    where = str(path)
+    try:
+        is_dir, exists, is_file = path.is_dir(), path.exists(), path.is_file()
+    except (OSError, ValueError) as exc:
+        raise ProfileError(f"{where}: not a usable file name ({exc})") from None
+    if is_dir:
+        raise ProfileError(f"{where}: is a directory, not a profile file")
+    if not exists:
+        raise ProfileError(f"{where}: no such file")
+    if not is_file:
+        raise ProfileError(f"{where}: not a regular file (a device or pipe?); give a profile text file")
+    try:
+        size = path.stat().st_size
+        if size <= MAX_FILE_BYTES:
+            with path.open("rb") as fh:
+                data = fh.read(size + 1)  # not read(MAX_FILE_BYTES): that would allocate the whole budget
+    except OSError as exc:
+        raise ProfileError(f"{where}: cannot read the profile file ({exc.strerror or exc})") from None
+    if size > MAX_FILE_BYTES or len(data) > MAX_FILE_BYTES:
+        raise ProfileError(
+            f"{where}: larger than {MAX_FILE_BYTES // 1024**2} MiB, too large for a profile file"
+            " (a measured profile has a few thousand points, some 100 kB): thin it out"
+        )
+    if not data.strip():
+        raise ProfileError(f"{where}: the file is empty; a profile file lists one point 'y z' per line")
+    n_control = len(data) - len(data.translate(None, _CONTROL_BYTES))
+    text = data.decode("utf-8-sig", errors="replace")
+    if b"\0" in data or n_control > 0.01 * len(data) or text.count("\ufffd") > 0.05 * len(text):
+        raise ProfileError(
+            f"{where}: not a text file (binary data, or UTF-16); a profile file is plain text with one point per line"
+        )
+    lines = text.splitlines()
+    if len(lines) > 2 * MAX_PROFILE_POINTS:  # refused at once, however many of them are comments
+        raise ProfileError(
+            f"{where}: {len(lines)} lines, too long for a profile file of at most {MAX_PROFILE_POINTS} points"
+            " (a profile needs a few thousand: 0.05 mm spacing over 130 mm is 2600): thin it out"
+        )
+    return lines
 
 
 def _parse_numbers(where: str, lineno: int, text: str, allowed: tuple[int, ...]) -> list[float]:
+    """The numbers of one data line, or a one-line :class:`ProfileError` naming the line."""
     tokens = [t for t in _SPLIT.split(text.strip()) if t]
     want = " or ".join(str(k) for k in allowed)
-    bad = "expected " + ("two numbers" if allowed == (2,) else f"{want} numbers")
+    expected = "expected " + ("two numbers" if allowed == (2,) else f"{want} numbers")
     try:
-        values = [float(t) for t in tokens]
+        values: list[float] | None = [float(t) for t in tokens]
     except ValueError:
-        raise ValueError(f"{where}: line {lineno}: {bad}, got {text.strip()!r}") from None
-    if len(values) not in allowed:
-        raise ValueError(f"{where}: line {lineno}: {bad}, got {text.strip()!r}")
+        values = None
+    if values is None or len(values) not in allowed:
+        got = _show(text)
+        if _DECIMAL_COMMA.search(text) and "." not in text:
+            raise ProfileError(
+                f"{where}: line {lineno}: {got} has decimal commas; write the numbers with a decimal point"
+                " (12.5, not 12,5)"
+            )
+        extra = "; remove the extra columns" if values is not None and len(values) > max(allowed) else ""
+        raise ProfileError(f"{where}: line {lineno}: {expected}, got {got}{extra}")
     if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{where}: line {lineno}: non-finite value in {text.strip()!r}")
+        raise ProfileError(f"{where}: line {lineno}: non-finite value in {_show(text)}")
     return values
+
+
+def _too_many_points(where: str, lineno: int) -> ProfileError:
+    return ProfileError(
+        f"{where}: line {lineno}: more than {MAX_PROFILE_POINTS} points; a profile needs a few thousand"
+        " (0.05 mm spacing over 130 mm is 2600): thin it out"
+    )
+
+
+def _check_magnitudes(where: str, x: np.ndarray, h: np.ndarray, lines: np.ndarray, units_note: str) -> None:
+    """Refuse non-finite, stray or implausibly scaled points (coordinates in m, before any arithmetic).
+
+    ``units_note`` says how the file's length unit was read and how to change it.
+    """
+    finite = np.isfinite(x) & np.isfinite(h)
+    if not finite.all():
+        j = int(np.argmin(finite))
+        raise ProfileError(
+            f"{where}: line {lines[j]}: the point is not finite after the header's shift and unit factor"
+            f" ({units_note}); check shift.y, shift.z and units.len.f"
+        )
+    far = (np.abs(x) > MAX_COORDINATE) | (np.abs(h) > MAX_COORDINATE)
+    if far.any() and far.mean() < 0.1:  # a few stray values among plausible ones
+        j = int(np.argmax(far))
+        raise ProfileError(
+            f"{where}: line {lines[j]}: the point ({x[j]:.6g} m, {h[j]:.6g} m) lies more than {MAX_COORDINATE:g} m"
+            " from the origin, far outside a wheel or rail profile: correct or remove it"
+        )
+    with np.errstate(over="ignore", invalid="ignore"):
+        width = float(np.max(x) - np.min(x))
+        depth = float(np.max(h) - np.min(h))
+    if width > MAX_LATERAL_EXTENT or depth > MAX_HEIGHT_EXTENT:
+        raise ProfileError(
+            f"{where}: the profile spans {width:.4g} m laterally and {depth:.4g} m in height, but a wheel profile"
+            " spans about 0.1-0.2 m and a rail head 0.07-0.1 m: millimetres read as metres?"
+            f" ({units_note})"
+        )
+    if width < MIN_LATERAL_EXTENT:
+        raise ProfileError(
+            f"{where}: the profile spans only {width * 1e3:.4g} mm laterally, but a wheel profile spans about"
+            f" 100-200 mm and a rail head 70-100 mm: metres read as millimetres? ({units_note})"
+        )
+    if far.any():
+        j = int(np.argmax(far))
+        raise ProfileError(
+            f"{where}: line {lines[j]}: the point ({x[j]:.6g} m, {h[j]:.6g} m) lies more than {MAX_COORDINATE:g} m"
+            " from the origin: measure the profile from the tape circle (wheel) or the rail-head centre line (rail)"
+        )
+
+
+def _top_width(x: np.ndarray, h: np.ndarray, depth: float) -> tuple[float, float] | None:
+    """Position of the highest point and width of the graph ``depth`` below it [m].
+
+    The width is measured between the last point below ``max(h) - depth``
+    before the highest point and the first one after it; None when the graph
+    does not fall by ``depth`` on both sides of its highest point.
+    """
+    i = int(np.argmax(h))
+    below = h < h[i] - depth
+    left = np.flatnonzero(below[:i])
+    right = np.flatnonzero(below[i + 1 :])
+    if left.size == 0 or right.size == 0:
+        return None
+    return float(x[i]), float(x[i + 1 + right[0]] - x[left[-1]])
+
+
+def _check_smooth(where: str, x: np.ndarray, h: np.ndarray, lines: np.ndarray) -> None:
+    """Refuse a noisy, stepped or spiked profile (see ``_MAX_TURNING``)."""
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(x), np.diff(h)))))
+    step = max(_TURNING_STEP, float(arc[-1]) / MAX_PROFILE_POINTS)  # bounded work for any file
+    n = int(arc[-1] / step) + 1
+    if n < 3:
+        return
+    at = np.linspace(0.0, float(arc[-1]), n)
+    xc, hc = np.interp(at, arc, x), np.interp(at, arc, h)
+    # x increases, so every chord direction lies in [-pi/2, pi/2] and the turns need no wrapping
+    turn = np.abs(np.diff(np.arctan2(np.diff(hc), np.diff(xc))))
+    total = float(turn.sum())
+    spikes = np.flatnonzero(turn > _MAX_CHORD_TURN)
+    if 0 < spikes.size <= 2 and total - float(turn[spikes].sum()) <= _MAX_TURNING:  # a smooth profile but for one spike
+        k = int(spikes[0])
+        j = min(int(np.searchsorted(arc, at[k + 1])), x.size - 1)
+        raise ProfileError(
+            f"{where}: line {lines[j]}: the profile turns back by {math.degrees(turn[k]):.0f} degrees at"
+            f" {xc[k + 1] * 1e3:.6g} mm: a spike or a misplaced point; correct or remove it"
+        )
+    if total > _MAX_TURNING or spikes.size > 0:
+        raise ProfileError(
+            f"{where}: the profile is rough: its direction turns by {total:.3g} rad in total along 1 mm chords"
+            + (f" with {spikes.size} reversals" if spikes.size else "")
+            + ", where a smooth wheel or rail profile turns by 3-5 rad (noise or steps of 0.05 mm or more?);"
+            " smooth the profile before use"
+        )
+
+
+def _check_shape(where: str, kind: str, x: np.ndarray, h: np.ndarray, lines: np.ndarray) -> None:
+    """Refuse a rough profile, a wheel given as a rail (and the reverse), an upside-down or mirrored one.
+
+    ``x`` increasing, ``h`` the package's height (rail: z up; wheel: radius
+    increment, largest on the flange).  A rail head is broad: 5 mm below its
+    top it is more than 35 mm wide; a flange is narrow (S1002: 20.5 mm).
+    Shapes that are neither (a flangeless cone, a synthetic curve) pass.
+    """
+    _check_smooth(where, x, h, lines)
+    up, down = _top_width(x, h, _SHAPE_DEPTH), _top_width(x, -h, _SHAPE_DEPTH)
+    head_up = up is not None and up[1] >= _HEAD_MIN_WIDTH
+    head_down = down is not None and down[1] >= _HEAD_MIN_WIDTH
+    flange_up = up is not None and up[1] < _HEAD_MIN_WIDTH
+    flange_down = down is not None and down[1] < _HEAD_MIN_WIDTH
+    if kind == "rail":
+        if head_up:
+            return
+        if head_down:
+            raise ProfileError(
+                f"{where}: the rail head points down (heights negated?): a rail's height is z up, highest on"
+                " the crown (SIMPACK files: z down, mirror.z = 0); fix the sign of the heights"
+            )
+        if flange_up or flange_down:
+            width = (up or down)[1] * 1e3  # type: ignore[index]
+            raise ProfileError(
+                f"{where}: this looks like a wheel profile, given as the rail (a flange {width:.0f} mm wide 5 mm"
+                " below its tip, where a rail head is about 60 mm wide); give it as the wheel"
+            )
+        return
+    if head_up or head_down:
+        width = (up if head_up else down)[1] * 1e3  # type: ignore[index]
+        raise ProfileError(
+            f"{where}: this looks like a rail profile, given as the wheel (a head {width:.0f} mm wide 5 mm below"
+            " its top, where a wheel flange is about 20 mm wide); give it as the rail"
+        )
+    if flange_down and not flange_up:
+        raise ProfileError(
+            f"{where}: the wheel's flange points the wrong way (heights negated?): a wheel's height is its radius"
+            " increment, largest on the flange (SIMPACK files: z down, mirror.z = 0); fix the sign of the heights"
+        )
+    if flange_up and up[0] > 0.5 * (x[0] + x[-1]):  # type: ignore[index]
+        raise ProfileError(
+            f"{where}: the wheel's flange is on the field side (at the end of increasing lateral position):"
+            " the lateral axis must point away from the flange; mirror it (mirror=True, SIMPACK mirror.y)"
+        )
 
 
 def _build_profile(
@@ -644,29 +945,48 @@ def _build_profile(
     name: str,
     nominal_radius: float,
     flange_back: float | None,
+    units_note: str,
 ) -> WheelProfile | RailProfile:
-    """Order, de-duplicate, re-reference and wrap points already in the package conventions (m)."""
+    """Check, order, de-duplicate, re-reference and wrap points already in the package conventions (m).
+
+    ``units_note`` says how the file's length unit was read and how to change
+    it (for the messages on implausible extents).
+    """
+    _check_magnitudes(where, x, h, lines, units_note)
     if x[-1] < x[0]:
         x, h, lines = x[::-1], h[::-1], lines[::-1]
-    keep = np.concatenate(([True], np.diff(x) != 0.0))  # drop exact duplicate abscissae (keep the first)
+    same = np.diff(x) == 0.0
+    step = same & (np.abs(np.diff(h)) > 1e-9)
+    if np.any(step):
+        j = int(np.argmax(step)) + 1
+        (la, ha), (lb, hb) = sorted([(lines[j - 1], h[j - 1]), (lines[j], h[j])])
+        raise ProfileError(
+            f"{where}: lines {la} and {lb} give two heights ({ha * 1e3:.6g} and {hb * 1e3:.6g} mm) at the same"
+            f" lateral position {x[j] * 1e3:.6g} mm; the profile must be a single-valued graph: remove one of them"
+        )
+    keep = np.concatenate(([True], ~same))  # drop exact duplicate points (keep the first)
     x, h, lines = x[keep], h[keep], lines[keep]
     if x.size < _MIN_POINTS:
-        raise ValueError(f"{where}: needs at least {_MIN_POINTS} distinct lateral positions, got {x.size}")
+        raise ProfileError(f"{where}: needs at least {_MIN_POINTS} distinct lateral positions, got {x.size}")
     dx = np.diff(x)
     if np.any(dx <= 0.0):
         j = int(np.argmax(dx <= 0.0)) + 1
-        raise ValueError(
+        raise ProfileError(
             f"{where}: line {lines[j]}: lateral coordinate not monotonic ({x[j]:.9g} m after {x[j - 1]:.9g} m);"
             " the profile must be a single-valued graph"
         )
+    _check_shape(where, kind, x, h, lines)
     if kind == "rail":
         return RailProfile(name, x, h)
     if flange_back is not None:
-        x = x - x[0] - float(flange_back)
+        fb = float(flange_back)
+        if not (math.isfinite(fb) and 0.0 <= fb <= MAX_LATERAL_EXTENT):
+            raise ProfileError(f"{where}: flange_back must lie in [0, {MAX_LATERAL_EXTENT:g}] m, got {flange_back!r}")
+        x = x - x[0] - fb
     if not x[0] <= 0.0 <= x[-1]:
-        raise ValueError(
-            f"{where}: tape circle s = 0 outside the wheel profile (s from {x[0]:.6g} to {x[-1]:.6g} m);"
-            " pass flange_back to place it"
+        raise ProfileError(
+            f"{where}: tape circle s = 0 outside the wheel profile (s from {x[0]:.6g} to {x[-1]:.6g} m):"
+            " measure the lateral coordinate from the tape circle (read_yz(flange_back=...) places it)"
         )
     h = h - float(PchipInterpolator(x, h)(0.0))
     fb = -float(x[0]) if flange_back is None else float(flange_back)
@@ -675,7 +995,7 @@ def _build_profile(
 
 def _check_kind(where: str, kind: str) -> None:
     if kind not in ("wheel", "rail"):
-        raise ValueError(f"{where}: kind must be 'wheel' or 'rail', got {kind!r}")
+        raise ProfileError(f"{where}: kind must be 'wheel' or 'rail', got {kind!r}")
 
 
 def read_yz(
@@ -723,34 +1043,84 @@ def read_yz(
     -------
     WheelProfile or RailProfile
         Points ordered to increasing abscissa (reversed when decreasing), exact
-        duplicate abscissae dropped; wheels shifted so ``height(0) = 0``.
+        duplicate points dropped; wheels shifted so ``height(0) = 0``.
         Rail heights are taken as given.
 
     Raises
     ------
-    ValueError
-        One line naming the file (and line number), e.g.
-        ``"prof.txt: line 12: expected two numbers, got 'abc'"``; also when the
-        lateral coordinate is not monotonic (multi-valued profile).
+    ProfileError
+        A :class:`~railsim.errors.InputError` (a ``ValueError``) with one line
+        naming the file (and line number) and what to do, e.g.
+        ``"prof.txt: line 12: expected two numbers, got 'abc'"``; see Notes.
+
+    Notes
+    -----
+    The points are checked before they are used: finite, at most
+    :data:`MAX_PROFILE_POINTS`, within :data:`MAX_COORDINATE` of the origin,
+    spanning :data:`MIN_LATERAL_EXTENT` to :data:`MAX_LATERAL_EXTENT`
+    laterally (else the length unit is wrong) and at most
+    :data:`MAX_HEIGHT_EXTENT` in height, a single-valued graph, smooth (no
+    noise, steps or spikes), and of the requested kind: a rail head is broad
+    and points up, a wheel has a narrow flange at negative ``s`` pointing up
+    (radius increment).
     """
     p = Path(path)
     where = str(p)
     _check_kind(where, kind)
-    factor = _unit_factor(where, units)
+    _unit_factor(where, units)
     if z not in ("up", "down"):
-        raise ValueError(f"{where}: z must be 'up' or 'down', got {z!r}")
+        raise ProfileError(f"{where}: z must be 'up' or 'down', got {z!r}")
+    return _parse_yz(
+        where,
+        _read_lines(p),
+        kind=kind,
+        units=units,
+        z=z,
+        name=name or p.stem,
+        mirror=mirror,
+        nominal_radius=nominal_radius,
+        flange_back=flange_back,
+    )
+
+
+def _parse_yz(
+    where: str,
+    lines: list[str],
+    *,
+    kind: str,
+    units: str,
+    z: str,
+    name: str,
+    mirror: bool,
+    nominal_radius: float,
+    flange_back: float | None,
+) -> WheelProfile | RailProfile:
+    """:func:`read_yz` on the lines of the file ``where``."""
+    factor = _unit_factor(where, units)
+    n_data = sum(1 for raw in lines if raw.strip()[:1] not in ("", "#", "!"))  # cheap: before parsing
+    if n_data > MAX_PROFILE_POINTS:
+        raise ProfileError(
+            f"{where}: {n_data} data lines, more than the limit of {MAX_PROFILE_POINTS} points; a profile needs"
+            " a few thousand (0.05 mm spacing over 130 mm is 2600): thin it out"
+        )
     rows: list[list[float]] = []
     linenos: list[int] = []
-    with p.open(encoding="utf-8", errors="replace") as fh:
-        for lineno, raw in enumerate(fh, start=1):
-            text = _COMMENT.split(raw, maxsplit=1)[0]
-            if not text.strip():
-                continue
-            rows.append(_parse_numbers(where, lineno, text, (2,)))
-            linenos.append(lineno)
+    for lineno, raw in enumerate(lines, start=1):
+        text = _COMMENT.split(raw, maxsplit=1)[0]
+        if not text.strip():
+            continue
+        if text.strip().lower() in ("point.begin", "header.begin", "spline.begin"):
+            raise ProfileError(
+                f"{where}: line {lineno}: {_show(text)} is SIMPACK syntax; name a SIMPACK profile .prw (wheel)"
+                " or .prr (rail)"
+            )
+        rows.append(_parse_numbers(where, lineno, text, (2,)))
+        linenos.append(lineno)
+        if len(rows) > MAX_PROFILE_POINTS:
+            raise _too_many_points(where, lineno)
     if len(rows) < _MIN_POINTS:
-        raise ValueError(f"{where}: needs at least {_MIN_POINTS} data lines, found {len(rows)}")
-    data = np.asarray(rows) * factor
+        raise ProfileError(f"{where}: needs at least {_MIN_POINTS} data lines, found {len(rows)}")
+    data = np.asarray(rows) * factor  # factor <= 1: no overflow
     x = -data[:, 0] if mirror else data[:, 0]
     h = data[:, 1] if z == "up" else -data[:, 1]
     return _build_profile(
@@ -759,13 +1129,24 @@ def read_yz(
         x,
         h,
         np.asarray(linenos),
-        name=name or p.stem,
+        name=name,
         nominal_radius=nominal_radius,
         flange_back=flange_back,
+        units_note=f"read in {units}; read_yz(units=...) sets the unit, the command line reads mm",
     )
 
 
 _KEY_VALUE = re.compile(r"^\s*([A-Za-z][\w.]*)\s*=\s*(.*?)\s*$")
+_BLOCK = re.compile(r"^[a-z][\w.]*\.(begin|end)$")
+#: SIMPACK headers are some 40 lines; a ``point.begin`` this early marks a SIMPACK file of any name.
+_SIMPACK_SNIFF_LINES = 500
+#: Non-point lines allowed in a SIMPACK file (header keys, block lines) when counting its points.
+_SIMPACK_HEADER_LINES = 200
+
+
+def _has_point_list(lines: list[str]) -> bool:
+    """Whether a ``point.begin`` line opens a SIMPACK point list within the first lines of a file."""
+    return any(raw.split("!", 1)[0].strip().lower() == "point.begin" for raw in lines[:_SIMPACK_SNIFF_LINES])
 
 
 def read_simpack(
@@ -788,8 +1169,9 @@ def read_simpack(
     ``point.dist.min`` are ignored (no smoothing or thinning is applied); a
     non-zero ``rotate`` or an active ``bound.*`` window (min < max) raises,
     since their semantics are not reproduced here.  Points are the
-    ``point.begin`` ... ``point.end`` rows ``y z [weight]``; ``!`` starts a
-    comment (a commented-out point is skipped).
+    ``point.begin`` ... ``point.end`` rows ``y z [weight]`` (exactly one such
+    list, closed by ``point.end``); ``!`` starts a comment (a commented-out
+    point is skipped).
 
     SIMPACK's profile z axis points down.  For a rail ``height = -z``; a wheel
     touches the rail at its lowest point, so its radius increment is the
@@ -803,7 +1185,7 @@ def read_simpack(
         The SIMPACK profile file.
     kind : {"wheel", "rail"}, optional
         Expected type; default from the header ``type`` (or the extension).  A
-        mismatch with the header raises.
+        mismatch with the header, or with the shape of the points, raises.
     units : {"mm", "m"}, optional
         Override of ``units.len.f``.
     name, mirror, nominal_radius, flange_back
@@ -816,85 +1198,158 @@ def read_simpack(
 
     Raises
     ------
-    ValueError
-        One line naming the file and, for data errors, the line number.
+    ProfileError
+        One line naming the file and, for data errors, the line number; see
+        Notes.
+
+    Notes
+    -----
+    The points are checked before they are used: finite, at most
+    :data:`MAX_PROFILE_POINTS`, within :data:`MAX_COORDINATE` of the origin,
+    spanning :data:`MIN_LATERAL_EXTENT` to :data:`MAX_LATERAL_EXTENT`
+    laterally (else the length unit is wrong) and at most
+    :data:`MAX_HEIGHT_EXTENT` in height, a single-valued graph, smooth (no
+    noise, steps or spikes), and of the requested kind: a rail head is broad
+    and points up, a wheel has a narrow flange at negative ``s`` pointing up
+    (radius increment).
     """
     p = Path(path)
-    where = str(p)
+    return _parse_simpack(
+        str(p),
+        _read_lines(p),
+        suffix=p.suffix.lower(),
+        kind=kind,
+        units=units,
+        name=name or p.stem,
+        mirror=mirror,
+        nominal_radius=nominal_radius,
+        flange_back=flange_back,
+    )
+
+
+def _parse_simpack(
+    where: str,
+    lines: list[str],
+    *,
+    suffix: str,
+    kind: str | None,
+    units: str | None,
+    name: str,
+    mirror: bool,
+    nominal_radius: float,
+    flange_back: float | None,
+) -> WheelProfile | RailProfile:
+    """:func:`read_simpack` on the lines of the file ``where`` (``suffix`` its lower-case extension)."""
+    n_data = sum(1 for raw in lines if raw.strip()[:1] not in ("", "!"))  # cheap: before parsing
+    if n_data > MAX_PROFILE_POINTS + _SIMPACK_HEADER_LINES:
+        raise ProfileError(
+            f"{where}: {n_data} lines of data, more than the limit of {MAX_PROFILE_POINTS} points; a profile needs"
+            " a few thousand (0.05 mm spacing over 130 mm is 2600): thin it out"
+        )
     header: dict[str, str] = {}
     rows: list[list[float]] = []
     linenos: list[int] = []
-    in_points = False
-    seen_end = False
-    with p.open(encoding="utf-8", errors="replace") as fh:
-        for lineno, raw in enumerate(fh, start=1):
-            text = raw.split("!", 1)[0].strip()
-            if not text:
-                continue
-            low = text.lower()
-            if low == "point.begin":
-                in_points = True
-                continue
-            if low == "point.end":
-                in_points = False
-                seen_end = True
-                continue
-            if in_points:
-                rows.append(_parse_numbers(where, lineno, text, (2, 3))[:2])
-                linenos.append(lineno)
-                continue
-            m = _KEY_VALUE.match(text)
-            if m:
-                header.setdefault(m.group(1).lower(), m.group(2).strip().strip("'\""))
-    if not seen_end and not rows:
-        raise ValueError(f"{where}: no point.begin ... point.end block")
+    begin: int | None = None  # line of point.begin
+    end: int | None = None  # line of point.end
+    for lineno, raw in enumerate(lines, start=1):
+        text = raw.split("!", 1)[0].strip()
+        if not text:
+            continue
+        low = text.lower()
+        if low == "point.begin":
+            if begin is not None:
+                raise ProfileError(
+                    f"{where}: line {lineno}: a second point.begin (the first is on line {begin});"
+                    " a profile file has one point list"
+                )
+            begin = lineno
+            continue
+        if low == "point.end":
+            if begin is None or end is not None:
+                raise ProfileError(f"{where}: line {lineno}: point.end without a point.begin before it")
+            end = lineno
+            continue
+        if begin is not None and end is None:
+            if _KEY_VALUE.match(text) or _BLOCK.match(low):
+                last = linenos[-1] if linenos else begin
+                raise ProfileError(
+                    f"{where}: line {lineno}: {_show(text)} inside the point list: point.end is missing"
+                    f" after the last point (line {last}); add a point.end line there"
+                )
+            rows.append(_parse_numbers(where, lineno, text, (2, 3))[:2])
+            linenos.append(lineno)
+            if len(rows) > MAX_PROFILE_POINTS:
+                raise _too_many_points(where, lineno)
+            continue
+        m = _KEY_VALUE.match(text)
+        if m:
+            header.setdefault(m.group(1).lower(), m.group(2).strip().strip("'\""))
+    if begin is None:
+        raise ProfileError(
+            f"{where}: no point.begin ... point.end block; a SIMPACK profile (.prw wheel, .prr rail) lists its"
+            " points between point.begin and point.end lines"
+        )
+    if end is None:
+        raise ProfileError(
+            f"{where}: the point list of line {begin} has no point.end: the file ends inside it (truncated?);"
+            " end the list with a point.end line"
+        )
     if len(rows) < _MIN_POINTS:
-        raise ValueError(f"{where}: needs at least {_MIN_POINTS} points, found {len(rows)}")
+        raise ProfileError(f"{where}: needs at least {_MIN_POINTS} points, found {len(rows)}")
 
     def num(key: str, default: float) -> float:
         if key not in header:
             return default
         try:
-            return float(header[key])
+            value = float(header[key])
         except ValueError:
-            raise ValueError(f"{where}: header {key} = {header[key]!r} is not a number") from None
+            value = math.nan
+        if not math.isfinite(value):
+            raise ProfileError(f"{where}: header {key} = {_show(header[key])} is not a finite number")
+        return value
 
     ftype = header.get("type")
     file_kind = {"0": "rail", "1": "wheel"}.get(ftype or "")
     if file_kind is None:
-        file_kind = {".prr": "rail", ".prw": "wheel"}.get(p.suffix.lower())
+        file_kind = {".prr": "rail", ".prw": "wheel"}.get(suffix)
     if kind is None:
         if file_kind is None:
-            raise ValueError(f"{where}: cannot tell wheel from rail (header type {ftype!r}); pass kind")
-        kind = file_kind  # type: ignore[assignment]
+            raise ProfileError(f"{where}: cannot tell wheel from rail (header type {ftype!r}); pass kind")
+        kind = file_kind
     _check_kind(where, str(kind))
     if file_kind is not None and ftype in ("0", "1") and kind != file_kind:
-        raise ValueError(f"{where}: file is a {file_kind} profile (header type = {ftype}), not a {kind}")
+        raise ProfileError(
+            f"{where}: file is a {file_kind} profile (header type = {ftype}), given as the {kind}:"
+            f" give it as the {file_kind}"
+        )
     if num("rotate", 0.0) != 0.0:
-        raise ValueError(f"{where}: header rotate = {header['rotate']} is not supported")
+        raise ProfileError(f"{where}: header rotate = {header['rotate']} is not supported")
     for ax in ("y", "z"):
         if num(f"bound.{ax}.min", 1.0) < num(f"bound.{ax}.max", 0.0):
-            raise ValueError(f"{where}: active bound.{ax}.min/max window is not supported")
+            raise ProfileError(f"{where}: active bound.{ax}.min/max window is not supported")
     if units is not None:
         factor = _unit_factor(where, units)
+        units_note = f"read in {units} (units={units!r})"
     else:
         f = num("units.len.f", 1.0)
-        if not (math.isfinite(f) and f > 0.0):
-            raise ValueError(f"{where}: header units.len.f = {header['units.len.f']!r} must be > 0")
+        if not f > 0.0:
+            raise ProfileError(f"{where}: header units.len.f = {header['units.len.f']!r} must be > 0")
         factor = 1.0 / f
+        units_note = f"header units.len.f = {f:g} file units per metre; it is 1000 for mm, 1 for m"
 
     data = np.asarray(rows)
     ln = np.asarray(linenos)
-    y = data[:, 0] + num("shift.y", 0.0)
-    zz = data[:, 1] + num("shift.z", 0.0)
-    if num("mirror.y", 0.0) != 0.0:
-        y = -y
-    if num("mirror.z", 0.0) != 0.0:
-        zz = -zz
-    if num("inversion", 0.0) != 0.0:
-        y, zz, ln = y[::-1], zz[::-1], ln[::-1]
-    y = y * factor
-    zz = zz * factor
+    with np.errstate(over="ignore", invalid="ignore"):  # a huge shift or factor: refused just below
+        y = data[:, 0] + num("shift.y", 0.0)
+        zz = data[:, 1] + num("shift.z", 0.0)
+        if num("mirror.y", 0.0) != 0.0:
+            y = -y
+        if num("mirror.z", 0.0) != 0.0:
+            zz = -zz
+        if num("inversion", 0.0) != 0.0:
+            y, zz, ln = y[::-1], zz[::-1], ln[::-1]
+        y = y * factor
+        zz = zz * factor
     if mirror:
         y = -y
     h = zz if kind == "wheel" else -zz
@@ -904,9 +1359,10 @@ def read_simpack(
         y,
         h,
         ln,
-        name=name or p.stem,
+        name=name,
         nominal_radius=nominal_radius,
         flange_back=flange_back,
+        units_note=units_note,
     )
 
 
@@ -931,8 +1387,9 @@ def load_profile(spec: str, kind: Kind) -> WheelProfile | RailProfile:
         a conical tread with the S1002 flange, ``0 < lambda < 0.5``),
         ``"60E1"`` / ``"UIC60"`` (rails), case-insensitive; otherwise a path
         to an existing file:
-        ``.prw`` / ``.prr`` are read with :func:`read_simpack`, anything else
-        with :func:`read_yz` (mm, z up).
+        ``.prw`` / ``.prr`` files and files with a ``point.begin`` line are
+        read with :func:`read_simpack`, anything else with :func:`read_yz`
+        (mm, z up).
     kind : {"wheel", "rail"}
         Which profile is wanted.
 
@@ -942,9 +1399,12 @@ def load_profile(spec: str, kind: Kind) -> WheelProfile | RailProfile:
 
     Raises
     ------
-    ValueError
+    ProfileError
         For an unknown name (listing the valid ones), a name of the other kind,
-        or a bad ``conical`` / ``flanged-cone`` value.
+        a bad ``conical`` / ``flanged-cone`` value, a missing file or a bad
+        profile file (see :func:`read_yz`); a file whose shape is that of the
+        other kind is refused, e.g. ``"w.txt: this looks like a wheel profile,
+        given as the rail (...)"``.
     """
     _check_kind("load_profile", kind)
     key = spec.strip()
@@ -962,7 +1422,7 @@ def load_profile(spec: str, kind: Kind) -> WheelProfile | RailProfile:
             try:
                 lam = float(value)
             except ValueError:
-                raise ValueError(
+                raise ProfileError(
                     f"load_profile: bad conicity {value!r} in {spec!r}, expected conical:<lambda>"
                 ) from None
             return conical(lam)
@@ -972,13 +1432,16 @@ def load_profile(spec: str, kind: Kind) -> WheelProfile | RailProfile:
         if low == "uic60":
             return uic60()
     p = Path(key).expanduser()
-    if p.is_file():
-        if p.suffix.lower() in (".prw", ".prr"):
-            return read_simpack(p, kind=kind)
-        return read_yz(p, kind=kind)
     other_kind = "rail" if kind == "wheel" else "wheel"
     other_names = {"s1002", "conical", "flanged-cone"} if kind == "rail" else {"60e1", "uic60"}
-    hint = f" ({spec!r} is a {other_kind} profile)" if low.split(":", 1)[0] in other_names else ""
-    raise ValueError(
+    other = low.split(":", 1)[0] in other_names
+    if _exists(p) or (not other and ("/" in key or "\\" in key or p.suffix.lower() in _PROFILE_SUFFIXES)):
+        lines = _read_lines(p)  # a missing file, a directory, ...: one line naming it
+        common = {"name": p.stem, "mirror": False, "nominal_radius": 0.46, "flange_back": None}
+        if p.suffix.lower() in (".prw", ".prr") or _has_point_list(lines):
+            return _parse_simpack(str(p), lines, suffix=p.suffix.lower(), kind=kind, units=None, **common)
+        return _parse_yz(str(p), lines, kind=kind, units="mm", z="up", **common)
+    hint = f" ({spec!r} is a {other_kind} profile)" if other else ""
+    raise ProfileError(
         f"unknown {kind} profile {spec!r}{hint}: expected one of {', '.join(names)} or a path to a profile file"
     )
