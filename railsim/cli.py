@@ -3,7 +3,9 @@
 Every command takes ``--param NAME=VALUE`` (repeatable, SI units) and
 ``--params FILE.toml`` (a table of NAME = VALUE).  ``--json`` prints one
 JSON object on stdout and nothing else there; logs go to stderr; errors are
-one line and a non-zero exit status.
+one line and a non-zero exit status (2 usage, 3 bad input, 4 numerical
+failure, 5 build failure, 130 interrupted: see :mod:`railsim.errors`);
+``--debug`` adds the traceback.
 """
 
 from __future__ import annotations
@@ -13,9 +15,27 @@ import sys
 import tomllib
 from pathlib import Path
 
+from modelgen.command import OneLineParser
+from railsim.errors import (
+    EXIT_BUILD,
+    EXIT_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_NUMERICAL,
+    EXIT_USAGE,
+    InputError,
+    NumericalError,
+    UsageError,
+)
+from railsim.limits import check_points
+from railsim.output_paths import PLOT_SUFFIXES, check_output_dir, check_output_file
 
-class UsageError(ValueError):
-    """Bad command-line input (reported as one line, exit status 2)."""
+__all__ = ["UsageError", "main", "parse_param_overrides", "print_json"]
+
+EPILOG = (
+    "Exit status: 0 success, 2 usage error, 3 bad input (file, spec, profile, parameter), "
+    "4 numerical failure (no equilibrium, blow-up, flange), 5 build failure, 130 interrupted. "
+    "--debug prints the traceback of a failure."
+)
 
 
 def parse_param_overrides(pairs: list[str] | None, files: list[str] | None) -> dict[str, float]:
@@ -23,14 +43,18 @@ def parse_param_overrides(pairs: list[str] | None, files: list[str] | None) -> d
     out: dict[str, float] = {}
     for f in files or []:
         try:
-            data = tomllib.loads(Path(f).read_text())
+            data = tomllib.loads(Path(f).read_text(encoding="utf-8"))
         except OSError as exc:
-            raise UsageError(f"--params {f}: cannot read ({exc.strerror})") from None
+            raise InputError(f"--params {f}: cannot read ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise InputError(f"--params {f}: not a UTF-8 text file") from None
         except tomllib.TOMLDecodeError as exc:
-            raise UsageError(f"--params {f}: not valid TOML ({exc})") from None
+            raise InputError(f"--params {f}: not valid TOML ({exc})") from None
         for k, v in data.items():
             if isinstance(v, bool) or not isinstance(v, int | float):
-                raise UsageError(f"--params {f}: parameter {k!r} must be a number")
+                raise InputError(
+                    f"--params {f}: parameter {k!r} must be a number (the file holds NAME = VALUE lines, SI units)"
+                )
             out[k] = float(v)
     for pair in pairs or []:
         name, sep, value = pair.partition("=")
@@ -43,7 +67,13 @@ def parse_param_overrides(pairs: list[str] | None, files: list[str] | None) -> d
     return out
 
 
+def add_debug(p: argparse.ArgumentParser) -> None:
+    """``--debug`` on a subcommand (also accepted before the subcommand)."""
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="print the traceback of a failure")
+
+
 def _common(p: argparse.ArgumentParser) -> None:
+    add_debug(p)
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="parameter override (SI units)")
     p.add_argument("--params", action="append", metavar="FILE.toml", help="parameter overrides from a TOML file")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -69,7 +99,8 @@ def print_json(obj) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="railsim", description="Simulation and analysis of the paper's vehicle.")
+    p = OneLineParser(prog="railsim", description="Simulation and analysis of the paper's vehicle.", epilog=EPILOG)
+    p.add_argument("--debug", action="store_true", help="print the traceback of a failure")
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="states, parameters with units and sources, model hash")
     _common(info)
@@ -136,6 +167,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _load(args) -> object:
     """The vehicle for a command: aerodynamic mode, contact and ``--param``/``--params`` overrides."""
+    from railsim.parameters import check_parameter
     from railsim.vehicle import AERO_MODES, load_vehicle
 
     aero = getattr(args, "aero", "steady")
@@ -143,11 +175,33 @@ def _load(args) -> object:
         raise UsageError(f"--aero must be none, steady or unsteady, got {aero!r}")
     overrides = parse_param_overrides(args.param, args.params)
     model = load_vehicle(aero=aero, contact=getattr(args, "contact", None), track=_track(args))
+    units = {p["name"]: p["unit"] for p in model.info()["parameters"]}
     for k, v in overrides.items():
         if k not in model.params:
             raise UsageError(f"unknown parameter {k!r} (see `railsim info`)")
+        check_parameter(k, v, units.get(k, ""))
         model.params[k] = v
     return model
+
+
+#: Plausible ranges of the track and wheel options (mm, kN): from narrow gauge to broad gauge.
+OPTION_RANGES = {
+    "gauge_mm": (500.0, 2000.0),
+    "flange_back_mm": (400.0, 2000.0),
+    "radius_mm": (100.0, 1000.0),
+    "load_kn": (0.1, 1000.0),
+}
+
+
+def _check_lengths(args, names: tuple[str, ...]) -> None:
+    """Refuse track and wheel options outside :data:`OPTION_RANGES`, and a flange-back spacing not below the gauge."""
+    for name in names:
+        lo, hi = OPTION_RANGES[name]
+        value = getattr(args, name)
+        if not lo <= value <= hi:
+            raise UsageError(f"--{name.replace('_', '-')} must lie in [{lo:g}, {hi:g}], got {value:g}")
+    if not args.flange_back_mm < args.gauge_mm:
+        raise UsageError(f"--flange-back-mm ({args.flange_back_mm:g}) must be below --gauge-mm ({args.gauge_mm:g})")
 
 
 def _track(args):
@@ -157,10 +211,7 @@ def _track(args):
     from railsim.contact.geometry import Track
     from railsim.contact.pair import parse_inclination
 
-    for name in ("gauge_mm", "flange_back_mm"):
-        value = getattr(args, name)
-        if not (value > 0 and value < 2000):
-            raise UsageError(f"--{name.replace('_', '-')} must be a positive length in mm, got {value:g}")
+    _check_lengths(args, ("gauge_mm", "flange_back_mm"))
     return Track(
         gauge=args.gauge_mm / 1e3,
         inclination=parse_inclination(args.cant),
@@ -195,14 +246,19 @@ def cmd_simulate(args) -> int:
 
     if not (np.isfinite(args.speed) and args.speed > 0):
         raise UsageError(f"--speed must be positive, got {args.speed:g} km/h")
+    _check_speed("--speed", args.speed)
     if args.method not in METHODS:
         raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
     for flag in ("t_end", "dt", "output_dt", "rtol"):
         value = getattr(args, flag)
         if not (np.isfinite(value) and value > 0):
             raise UsageError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
-    if args.out and not args.out.endswith(".nc"):
-        raise UsageError(f"--out {args.out}: the result file must end in .nc")
+    if args.out:
+        check_output_file("--out", args.out, (".nc",))
+    if args.plot:
+        check_output_dir("--plot", args.plot)
+    if not 0.0 <= args.disturbance_mm <= 14.0:
+        raise UsageError(f"--disturbance-mm must lie in [0, 14] mm (the flange limit), got {args.disturbance_mm:g}")
     model = _load(args)
     model.params["V"] = args.speed / 3.6
     x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
@@ -218,8 +274,19 @@ def cmd_simulate(args) -> int:
         atol=args.rtol * 1e-2,
         events=events,
         progress=not args.quiet and not args.json,
+        keep_partial_on_interrupt=True,
     )
+    if res.status == "interrupted":
+        if args.out and res.t.size > 1:
+            res.save(args.out)
+        kept = f"; the partial result is in {args.out}" if args.out and res.t.size > 1 else ""
+        print(f"railsim simulate: interrupted at t = {res.t[-1]:.4g} s{kept}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if res.t.size < 2:
+        raise NumericalError(f"the run stopped at its first step: {res.message}")
     window = args.window if args.window else min(5.0, 0.5 * (res.t[-1] - res.t[0]))
+    if not window > 0:
+        raise UsageError(f"--window must be positive, got {window:g}")
     amplitudes = {n: 1e3 * res.amplitude(n, window) for n in LATERAL}
     freq = res.dominant_frequency("y_w1", window) if res.t.size > 8 else float("nan")
     if args.out:
@@ -301,8 +368,9 @@ def cmd_simulate(args) -> int:
             f"dominant frequency of y_w1: {freq:.3f} Hz; {summary['simulated_s']:g} s simulated in {res.wall_s:.2f} s"
         )
     if res.status != "ok":
-        print(f"railsim simulate: stopped early: {res.message}", file=sys.stderr)
-        return 3
+        kept = f" (the result up to then is in {args.out})" if args.out else ""
+        print(f"railsim simulate: error: stopped early ({res.status}): {res.message}{kept}", file=sys.stderr)
+        return EXIT_NUMERICAL
     return 0
 
 
@@ -332,7 +400,20 @@ def _speeds(text: str):
         raise UsageError(f"--speeds {text!r}: expected A:B:STEP in km/h, e.g. 100:800:25") from None
     if not (0 < a < b and step > 0):
         raise UsageError(f"--speeds {text!r}: need 0 < A < B and STEP > 0")
+    _check_speed("--speeds", b)
+    check_points(f"--speeds {text}", (b - a) / step + 1, "use a larger STEP or a shorter range", limit=MAX_SPEEDS)
     return np.arange(a, b + 0.5 * step, step)
+
+
+#: Most speeds of a sweep on the command line.
+MAX_SPEEDS = 5000
+
+
+def _check_speed(flag: str, kmh: float) -> None:
+    from railsim.parameters import MAX_SPEED
+
+    if not kmh <= 3.6 * MAX_SPEED:
+        raise UsageError(f"{flag}: {kmh:g} km/h is above {3.6 * MAX_SPEED:.0f} km/h, beyond the contact model")
 
 
 def cmd_stability(args) -> int:
@@ -341,6 +422,8 @@ def cmd_stability(args) -> int:
     from railsim.stability import critical_mode, critical_value, eigen_sweep, label_mode
 
     speeds = _speeds(args.speeds)
+    if args.plot:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     model = _load(args)
     sweep = eigen_sweep(model, "V", speeds / 3.6)
     real = sweep.max_real()
@@ -396,6 +479,10 @@ def cmd_stability(args) -> int:
     return 0
 
 
+#: Most lateral displacements of a contact table on the command line.
+MAX_CONTACT_POINTS = 100_001
+
+
 def cmd_contact(args) -> int:
     import numpy as np
 
@@ -405,11 +492,11 @@ def cmd_contact(args) -> int:
     for k in overrides:
         if k not in ("E_mod", "nu"):
             raise UsageError(f"--param {k}: the contact command takes E_mod and nu")
-    if not args.points >= 11 or not 0 < args.y_max_mm <= 30:
-        raise UsageError("--points must be >= 11 and --y-max-mm in (0, 30]")
-    for name in ("gauge_mm", "flange_back_mm", "radius_mm", "load_kn"):
-        if not getattr(args, name) > 0:
-            raise UsageError(f"--{name.replace('_', '-')} must be positive")
+    if not 11 <= args.points <= MAX_CONTACT_POINTS or not 0 < args.y_max_mm <= 30:
+        raise UsageError(f"--points must lie in [11, {MAX_CONTACT_POINTS}] and --y-max-mm in (0, 30]")
+    if args.plot:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
+    _check_lengths(args, ("gauge_mm", "flange_back_mm", "radius_mm", "load_kn"))
     pair = profile_pair(
         args.wheel,
         args.rail,
@@ -514,6 +601,9 @@ def cmd_critical_speed(args) -> int:
             raise UsageError(f"--{name.replace('_', '-')} must be a speed in (0, 2000) km/h, got {v:g}")
     if not args.min_kmh < args.start_kmh:
         raise UsageError("--min-kmh must be below --start-kmh")
+    check_points("--step-kmh", (args.start_kmh - args.min_kmh) / args.step_kmh, "use a larger step", limit=MAX_SPEEDS)
+    if args.plot:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     model = _load(args)
     if args.aero == "unsteady":
         from railsim import cli_unsteady
@@ -595,6 +685,8 @@ def cmd_bifurcation(args) -> int:
     from railsim.critical import bifurcation_diagram
 
     speeds = _speeds(args.speeds) / 3.6
+    if args.plot:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     model = _load(args)
     if args.aero == "unsteady":
         from railsim import cli_unsteady
@@ -659,26 +751,38 @@ def cmd_bifurcation(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``railsim`` command."""
+    from modelgen.command import run_command
+
     args = _parser().parse_args(argv)
-    try:
-        commands = {
-            "info": cmd_info,
-            "contact": cmd_contact,
-            "simulate": cmd_simulate,
-            "stability": cmd_stability,
-            "critical-speed": cmd_critical_speed,
-            "bifurcation": cmd_bifurcation,
-            "lyapunov": _cmd_lyapunov,
-            "study": _cmd_study,
-        }
-        return commands[args.command](args)
-    except (UsageError, ValueError, KeyError) as exc:
-        msg = exc.args[0] if exc.args else str(exc)
-        print(f"railsim {args.command}: error: {msg}", file=sys.stderr)
-        return 2
-    except _analysis_errors() as exc:  # the model's own answer ("no equilibrium", "Newton failed"): one line
-        print(f"railsim {args.command}: error: {exc}", file=sys.stderr)
-        return 3
+    commands = {
+        "info": cmd_info,
+        "contact": cmd_contact,
+        "simulate": cmd_simulate,
+        "stability": cmd_stability,
+        "critical-speed": cmd_critical_speed,
+        "bifurcation": cmd_bifurcation,
+        "lyapunov": _cmd_lyapunov,
+        "study": _cmd_study,
+    }
+    return run_command(
+        "railsim", args.command, lambda: commands[args.command](args), exit_status, debug=getattr(args, "debug", False)
+    )
+
+
+def exit_status(exc: BaseException) -> int | None:
+    """Exit status of an expected failure (see :mod:`railsim.errors`); None for a bug."""
+    from modelgen.build import BuildError
+    from modelgen.spec import SpecError
+
+    if isinstance(exc, UsageError):
+        return EXIT_USAGE
+    if isinstance(exc, BuildError):
+        return EXIT_BUILD
+    if isinstance(exc, NumericalError):
+        return EXIT_NUMERICAL
+    if isinstance(exc, InputError | SpecError | ValueError | KeyError | OSError | MemoryError):
+        return EXIT_INPUT
+    return None
 
 
 def _cmd_lyapunov(args) -> int:
@@ -691,17 +795,6 @@ def _cmd_study(args) -> int:
     from railsim.cli_study import cmd_study
 
     return cmd_study(args)
-
-
-def _analysis_errors() -> tuple[type[Exception], ...]:
-    """Errors of the analyses that describe the vehicle's behaviour, not a bug (reported in one line)."""
-    from railsim.analysis.flow import FlowError
-    from railsim.analysis.periodic import ContinuationError
-    from railsim.critical import NoHuntingError
-    from railsim.equilibrium import EquilibriumError
-    from railsim.studies.spec import StudyError
-
-    return (EquilibriumError, ContinuationError, FlowError, NoHuntingError, StudyError)
 
 
 if __name__ == "__main__":

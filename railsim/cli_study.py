@@ -7,7 +7,12 @@ Out: progress on stderr, the report on stdout (or one strict JSON object with
 
 from __future__ import annotations
 
-from railsim.cli import UsageError, print_json
+import sys
+from pathlib import Path
+
+from railsim.cli import UsageError, add_debug, print_json
+from railsim.errors import EXIT_INTERRUPTED
+from railsim.output_paths import check_output_dir
 
 
 def add_study_parser(sub) -> None:
@@ -16,6 +21,7 @@ def add_study_parser(sub) -> None:
     acts = st.add_subparsers(dest="action", required=True)
     for name, text in (("run", "run a study file"), ("l25", "run the paper's L25 study (Sect. 3.5)")):
         a = acts.add_parser(name, help=text)
+        add_debug(a)
         if name == "run":
             a.add_argument("study", metavar="STUDY.toml", help="the study file")
         a.add_argument("--out", required=True, metavar="DIR", help="output directory (a rerun resumes it)")
@@ -27,6 +33,7 @@ def add_study_parser(sub) -> None:
         a.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         a.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r = acts.add_parser("report", help="re-render the analysis of a study directory (computes nothing)")
+    add_debug(r)
     r.add_argument("out", metavar="DIR", help="the study directory")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -46,6 +53,7 @@ def cmd_study(args) -> int:
         out.update({"computed": 0, "reused": len(records)})
     else:
         path = PAPER_L25 if args.action == "l25" else args.study
+        check_output_dir("--out", args.out)
         known = railsim.load_vehicle(aero="none").param_names
         spec = load_study(path, known_params=known)
         if args.workers is not None and args.workers < 1:
@@ -56,15 +64,24 @@ def cmd_study(args) -> int:
                 only = [int(v) for v in args.cases.split(",")]
             except ValueError:
                 raise UsageError(f"--cases must be case numbers separated by commas, got {args.cases!r}") from None
-        run = run_study(
-            spec,
-            args.out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            retry_failed=args.retry_failed,
-            only=only,
-            progress=not args.quiet,
-        )
+        try:
+            run = run_study(
+                spec,
+                args.out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                retry_failed=args.retry_failed,
+                only=only,
+                progress=not args.quiet,
+            )
+        except KeyboardInterrupt:
+            kept = len(StudyStore(args.out).records()) if Path(args.out, "study.json").exists() else 0
+            print(
+                f"railsim study: interrupted; {kept} finished case(s) are stored in {args.out} "
+                "(the same command resumes)",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
         store = StudyStore(args.out)
         records = sorted(store.records().values(), key=lambda r: r["case"])
         out = render_report(args.out, store.meta, records)

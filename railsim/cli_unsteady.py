@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from railsim.cli import UsageError, _cycle_json, _kmh, _load, _mm, print_json
+from railsim.cli import UsageError, _check_speed, _cycle_json, _kmh, _load, _mm, print_json
+from railsim.limits import check_steps
+from railsim.output_paths import PLOT_SUFFIXES, check_output_file
 from railsim.plots import LATERAL
 
 
@@ -197,6 +199,14 @@ def cmd_lyapunov(args) -> int:
             raise UsageError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
     if not 0 <= args.t_transient < args.t_end:
         raise UsageError(f"--t-transient must be in [0, --t-end), got {args.t_transient:g}")
+    _check_speed("--speed", args.speed)
+    check_steps(args.t_end / args.dt, "shorten --t-end or lengthen --dt")
+    if not 0.0 <= args.disturbance_mm <= 14.0:
+        raise UsageError(f"--disturbance-mm must lie in [0, 14] mm (the flange limit), got {args.disturbance_mm:g}")
+    if not 1 <= args.series_dim <= 20:
+        raise UsageError(f"--series-dim must lie in [1, 20], got {args.series_dim}")
+    if args.plot:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     if args.k == "full":
         k = None
     else:

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.analysis.signals import crossing_frequency
+from railsim.errors import NumericalError
 from railsim.plots import LATERAL  # the lateral displacements reported at every point (the paper's Fig. 8)
 
 #: Wheelset and frame DOFs of each bogie, displaced together by a bogie-wide disturbance.
@@ -49,7 +50,7 @@ BOGIE_DOFS = {
 }
 
 
-class NoHuntingError(RuntimeError):
+class NoHuntingError(NumericalError):
     """No hunting cycle was found where one was looked for."""
 
 

@@ -19,8 +19,10 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from railsim.errors import NumericalError
 
-class EquilibriumError(RuntimeError):
+
+class EquilibriumError(NumericalError):
     """Newton's method did not converge."""
 
 

@@ -120,11 +120,16 @@ def _title(result) -> str:
 
 
 def _save(fig, plt, path: str | Path) -> Path:
+    """Write the figure atomically (a temporary file in the target's directory, renamed) and close it."""
+    from railsim.atomic import atomic_write
+
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt))
+    finally:
+        plt.close(fig)
     return path
 
 

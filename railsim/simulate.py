@@ -27,6 +27,13 @@ import numpy as np
 METHODS = ("rk4", "dopri5", "radau", "bdf", "lsoda")
 #: Default stop: a wheelset lateral displacement beyond this [m] (past the flange, off the contact table).
 FLANGE_LIMIT = 0.014
+#: Relative tolerances the adaptive methods accept (double precision cannot honour less than ~1e-13).
+RTOL_RANGE = (1e-13, 1.0)
+#: A wheelset displacement beyond this many flange limits is a numerical blow-up, not a flange climb.
+DIVERGED_FACTOR = 10.0
+#: Step-doubling check at a flange hit: a gap between one step and two half steps above this
+#: fraction of the flange limit means the step was too long (``diverged``).
+DIVERGED_GAP = 0.1
 
 
 @dataclass(frozen=True)
@@ -55,8 +62,11 @@ class SimulationResult:
     state_names : list of str
         Names of the columns of ``x``.
     status : str
-        ``ok``; or why the run stopped early: ``non-finite``, ``step-size``,
-        ``max-steps``, ``flange``, ``event``.
+        ``ok``; or why the run stopped early: ``non-finite`` or ``diverged``
+        (a numerical blow-up: the step is too long for the motion),
+        ``flange`` (a wheelset past the flange limit, with a trustworthy
+        step), ``step-size``, ``max-steps``, ``event``, or ``interrupted``
+        (SIGINT; the result is partial).
     message : str
         One line describing how the run ended.
     params : dict
@@ -90,6 +100,11 @@ class SimulationResult:
     def ok(self) -> bool:
         """True when the run reached its end time."""
         return self.status == "ok"
+
+    @property
+    def partial(self) -> bool:
+        """True when the run stopped before its end time (for any reason)."""
+        return self.status != "ok"
 
     def dof(self, name: str) -> np.ndarray:
         """Time history of state ``name``."""
@@ -143,6 +158,7 @@ class SimulationResult:
             data["event_x"] = (("event", "state"), self.event_x)
         attrs = {
             "status": self.status,
+            "partial": int(self.partial),
             "message": self.message,
             "method": self.method,
             "wall_s": self.wall_s,
@@ -171,7 +187,8 @@ class SimulationResult:
             extra = {
                 k: v
                 for k, v in attrs.items()
-                if not k.startswith("param_") and k not in ("status", "message", "method", "wall_s", "model_hash")
+                if not k.startswith("param_")
+                and k not in ("status", "partial", "message", "method", "wall_s", "model_hash")
             }
             has_events = "event_t" in ds
             return cls(
@@ -224,6 +241,28 @@ def _flange_check(model, X: np.ndarray, t: np.ndarray, limit: float | None) -> t
     return r, f"{name} = {1e3 * X[r, c]:+.2f} mm passed the flange limit ±{1e3 * limit:g} mm at t = {t[r]:.4f} s"
 
 
+def _blown_up(model, x: np.ndarray, limit: float) -> bool:
+    """Whether a wheelset is so far off the track centre that only a numerical blow-up explains it."""
+    cols = _wheelset_columns(model)
+    return bool(cols) and float(np.max(np.abs(x[cols]))) > DIVERGED_FACTOR * limit
+
+
+def _step_doubling_gap(model, t_prev: float, x_prev: np.ndarray, dt: float, n: int) -> float:
+    """Largest difference of the wheelset displacements after ``n`` RK4 steps and after ``2n`` half steps [m]."""
+    cols = _wheelset_columns(model)
+    _, a, taken_a = model.core.rk4(t_prev, x_prev, dt, n, n)
+    _, b, taken_b = model.core.rk4(t_prev, x_prev, 0.5 * dt, 2 * n, 2 * n)
+    if taken_a < n or taken_b < 2 * n:
+        return float("inf")
+    return float(np.max(np.abs(a[-1, cols] - b[-1, cols])))
+
+
+def _diverged_message(message: str, gap: float | None, dt: float | None) -> str:
+    detail = "" if gap is None else f"; one step and two half steps differ by {1e3 * gap:.3g} mm"
+    advice = f"; shorten the step (now {dt:g} s)" if dt else "; tighten the tolerances"
+    return f"numerical blow-up: {message.replace('passed the flange limit', 'beyond the flange limit')}{detail}{advice}"
+
+
 def _nonfinite_message(model, x_last: np.ndarray, t_last: float) -> str:
     """Name the state whose derivative first turns non-finite from the last finite state."""
     try:
@@ -254,6 +293,7 @@ def simulate(
     flange_limit: float | None = FLANGE_LIMIT,
     progress: bool = False,
     chunk: float = 1.0,
+    keep_partial_on_interrupt: bool = False,
     **params: float,
 ) -> SimulationResult:
     """Integrate ``model`` from ``t0`` to ``t_end``.
@@ -283,6 +323,11 @@ def simulate(
         Stop when a wheelset state ``y_w*`` exceeds this in magnitude [m].
     progress : bool
         Show a progress bar on stderr.
+    keep_partial_on_interrupt : bool
+        On SIGINT return what was computed, with status ``interrupted``
+        (the command line does this), instead of re-raising
+        ``KeyboardInterrupt`` (the default, so that analyses calling
+        :func:`simulate` in a loop stop at once).
     chunk : float
         Simulated seconds per call into C (progress and flange checks
         happen between chunks).
@@ -302,6 +347,11 @@ def simulate(
         raise ValueError(f"t_end must be after t0 = {t0} s, got {t_end!r}")
     if output_dt is not None and not output_dt > 0:
         raise ValueError(f"output_dt must be positive, got {output_dt!r}")
+    if method != "rk4" and not (RTOL_RANGE[0] <= rtol < RTOL_RANGE[1] and atol > 0):
+        raise ValueError(
+            f"rtol must lie in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}) and atol be positive, got rtol {rtol!r}, "
+            f"atol {atol!r} (below 1e-13 the steps shrink to round-off and the run never ends)"
+        )
     for k, v in params.items():
         model.params[k] = v
     x = np.zeros(model.n_states) if x0 is None else np.asarray(x0, dtype=float).copy()
@@ -309,6 +359,7 @@ def simulate(
         raise ValueError(f"x0 must have {model.n_states} entries, got shape {x.shape}")
     if not np.all(np.isfinite(x)):
         raise ValueError("x0 must be finite")
+    _check_size(model.n_states, t_end - t0, method, dt, output_dt)
     start = time.perf_counter()
     if method == "rk4":
         out = _run_rk4(model, x, t0, t_end, 1e-4 if dt is None else dt, output_dt, flange_limit, progress, chunk, start)
@@ -319,6 +370,10 @@ def simulate(
     else:
         out = _run_scipy(model, x, t0, t_end, method, output_dt or 1e-3, rtol, atol, flange_limit, dt)
     t, X, status, message, ev_t, ev_x = out
+    if status == "interrupted" and not keep_partial_on_interrupt:
+        raise KeyboardInterrupt
+    if progress and status != "ok":
+        sys.stderr.write("\n")  # end the progress bar's line before any message
     return SimulationResult(
         t,
         X,
@@ -332,6 +387,24 @@ def simulate(
         ev_t,
         ev_x,
         _attrs(model),
+    )
+
+
+def _check_size(n_states: int, span: float, method: str, dt: float | None, output_dt: float | None) -> None:
+    """Refuse a run whose steps or stored output exceed the limits of :mod:`railsim.limits`."""
+    from railsim.limits import check_memory, check_steps, output_bytes
+
+    if method == "rk4":
+        step = 1e-4 if dt is None else dt
+        steps = span / step
+        check_steps(steps, "shorten t_end or lengthen dt")
+        rows = steps / max(1.0, round((output_dt or step) / step)) + 1
+    else:
+        rows = span / (output_dt or 1e-3) + 1
+    check_memory(
+        f"the output ({rows:.3g} rows x {n_states} states)",
+        output_bytes(rows, n_states),
+        "raise the output interval (--output-dt) or shorten the run (--t-end)",
     )
 
 
@@ -360,27 +433,40 @@ def _run_rk4(model, x, t0, t_end, dt, output_dt, flange_limit, progress, chunk, 
     per_chunk = max(every, int(round(chunk / dt)) // every * every)
     ts, xs = [np.array([t0])], [x[None, :].copy()]
     done, status, message = 0, "ok", f"integrated {nsteps_total} RK4 steps of {dt:g} s"
-    while done < nsteps_total:
-        n = min(per_chunk, nsteps_total - done)
-        tc, Xc, taken = model.core.rk4(t0 + done * dt, x, dt, n, every)
-        ts.append(tc[1:])
-        xs.append(Xc[1:])
-        hit = _flange_check(model, Xc[1:], tc[1:], flange_limit)
-        if hit is not None:
-            r, message = hit
-            ts[-1], xs[-1] = ts[-1][: r + 1], xs[-1][: r + 1]
-            status = "flange"
-            break
-        if taken < n:
-            # the rows written so far are finite; the step after t0 + (done + taken) dt was not
-            status = "non-finite"
-            message = _nonfinite_message(model, Xc[-1], float(tc[-1]))
-            message += f"; the next step from t = {t0 + (done + taken) * dt:.6g} s failed"
-            break
-        x = Xc[-1].copy()
-        done += n
-        _progress(done * dt, t_end - t0, start, progress)
+    try:
+        while done < nsteps_total:
+            n = min(per_chunk, nsteps_total - done)
+            tc, Xc, taken = model.core.rk4(t0 + done * dt, x, dt, n, every)
+            ts.append(tc[1:])
+            xs.append(Xc[1:])
+            hit = _flange_check(model, Xc[1:], tc[1:], flange_limit)
+            if hit is not None:
+                r, message = hit
+                ts[-1], xs[-1] = ts[-1][: r + 1], xs[-1][: r + 1]
+                gap = _step_doubling_gap(model, float(tc[r]), Xc[r], dt, min(every, n))
+                if _blown_up(model, Xc[r + 1], flange_limit) or gap > DIVERGED_GAP * flange_limit:
+                    status, message = "diverged", _diverged_message(message, gap, dt)
+                else:
+                    status = "flange"
+                break
+            if taken < n:
+                # the rows written so far are finite; the step after t0 + (done + taken) dt was not
+                status = "non-finite"
+                message = _nonfinite_message(model, Xc[-1], float(tc[-1]))
+                message += f"; the next step from t = {t0 + (done + taken) * dt:.6g} s failed"
+                break
+            x = Xc[-1].copy()
+            done += n
+            _progress(done * dt, t_end - t0, start, progress)
+    except KeyboardInterrupt:
+        status, message = _interrupted(ts)
     return np.concatenate(ts), np.concatenate(xs), status, message, np.zeros(0), np.zeros((0, model.n_states))
+
+
+def _interrupted(ts: list[np.ndarray]) -> tuple[str, str]:
+    """Status and message of a run stopped by SIGINT after the output rows in ``ts``."""
+    t_last = float(ts[-1][-1]) if ts[-1].size else float(ts[0][0])
+    return "interrupted", f"interrupted at t = {t_last:.6g} s; the result is partial"
 
 
 _DOPRI_STATUS = {0: "ok", 1: "non-finite", 2: "step-size", 3: "max-steps", 4: "event"}
@@ -390,6 +476,41 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
     spec = [(model.state_index(e.state), float(e.value), int(e.direction)) for e in events]
     ts, xs, evt, evx = [np.array([t0])], [x[None, :].copy()], [], []
     t = t0
+    steps = rejected = calls = 0
+    try:
+        status, message, steps, rejected, calls = _dopri5_chunks(
+            model,
+            x,
+            t,
+            t0,
+            t_end,
+            output_dt,
+            rtol,
+            atol,
+            spec,
+            flange_limit,
+            progress,
+            chunk,
+            start,
+            h0,
+            ts,
+            xs,
+            evt,
+            evx,
+        )
+    except KeyboardInterrupt:
+        status, message = _interrupted(ts)
+    if status == "ok":
+        message = f"DOPRI5: {steps} steps ({rejected} rejected), {calls} RHS calls, rtol {rtol:g}"
+    ev_t = np.concatenate(evt) if evt else np.zeros(0)
+    ev_x = np.concatenate(evx) if evx else np.zeros((0, model.n_states))
+    return np.concatenate(ts), np.concatenate(xs), status, message, ev_t, ev_x.reshape(-1, model.n_states)
+
+
+def _dopri5_chunks(
+    model, x, t, t0, t_end, output_dt, rtol, atol, spec, flange_limit, progress, chunk, start, h0, ts, xs, evt, evx
+):
+    """The DOPRI5 loop over chunks; appends to ``ts``, ``xs``, ``evt``, ``evx`` in place."""
     status, message = "ok", ""
     steps = rejected = calls = 0
     ctrl = None  # step-size control carried from chunk to chunk
@@ -409,6 +530,8 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
             row, message = hit
             ts[-1], xs[-1] = ts[-1][: row + 1], xs[-1][: row + 1]
             status = "flange"
+            if _blown_up(model, xs[-1][-1], flange_limit):
+                status, message = "diverged", _diverged_message(message, None, None)
             break
         if r["status"] != 0:
             status = _DOPRI_STATUS.get(r["status"], "error")
@@ -422,11 +545,7 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
             break
         x, t = r["x"][-1].copy(), t_next
         _progress(t - t0, t_end - t0, start, progress)
-    if status == "ok":
-        message = f"DOPRI5: {steps} steps ({rejected} rejected), {calls} RHS calls, rtol {rtol:g}"
-    ev_t = np.concatenate(evt) if evt else np.zeros(0)
-    ev_x = np.concatenate(evx) if evx else np.zeros((0, model.n_states))
-    return np.concatenate(ts), np.concatenate(xs), status, message, ev_t, ev_x.reshape(-1, model.n_states)
+    return status, message, steps, rejected, calls
 
 
 def _run_scipy(model, x, t0, t_end, method, output_dt, rtol, atol, flange_limit, h0):

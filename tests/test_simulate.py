@@ -97,7 +97,7 @@ def test_unsteady_loads_force_the_response_at_their_frequency():
 def test_a_blow_up_stops_with_a_readable_partial_result(tmp_path):
     model = railsim.load_vehicle(aero="none", V=300 / 3.6)
     r = simulate(model, t_end=1.0, dt=2e-2, x0=initial_state(model), output_dt=2e-2)  # far beyond stability
-    assert r.status in ("non-finite", "flange")
+    assert r.status in ("non-finite", "diverged"), r.message  # a blow-up, not a flange climb
     assert "t = " in r.message and r.t[-1] < 1.0
     assert np.all(np.isfinite(r.x))
     back = SimulationResult.load(r.save(tmp_path / "partial.nc"))

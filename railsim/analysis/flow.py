@@ -29,10 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railsim.errors import NumericalError
 from railsim.stability import neutral_states
 
 
-class FlowError(RuntimeError):
+class FlowError(NumericalError):
     """The integration of the flow and its variational equations did not reach the end time."""
 
 

@@ -49,9 +49,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.analysis.flow import FlowError, TangentFlow
+from railsim.errors import NumericalError
 
 
-class ContinuationError(RuntimeError):
+class ContinuationError(NumericalError):
     """Shooting or continuation could not proceed (one-line reason)."""
 
 

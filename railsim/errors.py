@@ -1,0 +1,39 @@
+"""The error classes of railsim and the exit status of each on the command line.
+
+Every expected failure is reported as one line,
+``railsim <command>: error: <file/element/field>: <what is wrong and what to do>``,
+with an exit status per class:
+
+======  ==================  ===================================================
+status  class               meaning
+======  ==================  ===================================================
+0                           success
+2       :class:`UsageError`  a bad command-line argument
+3       :class:`InputError`  a bad input file or value (spec, profile, params)
+4       :class:`NumericalError`  the model has no answer (no equilibrium, a
+                            blow-up, a wheelset past the flange)
+5       build failure       the generated model did not compile
+130     interrupted         SIGINT or SIGTERM; what was complete is kept
+======  ==================  ===================================================
+"""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_INPUT = 3
+EXIT_NUMERICAL = 4
+EXIT_BUILD = 5
+EXIT_INTERRUPTED = 130
+
+
+class InputError(ValueError):
+    """A bad input file or value; the message names the file, element and field."""
+
+
+class UsageError(InputError):
+    """A bad command-line argument (exit status 2)."""
+
+
+class NumericalError(RuntimeError):
+    """The model has no answer for the input: no equilibrium, a blow-up, no hunting cycle."""
