@@ -11,6 +11,7 @@ failure, 5 build failure, 130 interrupted: see :mod:`railsim.errors`);
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -175,11 +176,10 @@ def _load(args) -> object:
         raise UsageError(f"--aero must be none, steady or unsteady, got {aero!r}")
     overrides = parse_param_overrides(args.param, args.params)
     model = load_vehicle(aero=aero, contact=getattr(args, "contact", None), track=_track(args))
-    units = {p["name"]: p["unit"] for p in model.info()["parameters"]}
     for k, v in overrides.items():
         if k not in model.params:
             raise UsageError(f"unknown parameter {k!r} (see `railsim info`)")
-        check_parameter(k, v, units.get(k, ""))
+        check_parameter(k, v, model.parameter_info.get(k, {}).get("unit", ""))
         model.params[k] = v
     return model
 
@@ -244,8 +244,6 @@ def cmd_simulate(args) -> int:
     from railsim.plots import LATERAL, plot_sections, plot_spectra, plot_time_histories
     from railsim.simulate import METHODS, POINCARE_SECTION, simulate
 
-    if not (np.isfinite(args.speed) and args.speed > 0):
-        raise UsageError(f"--speed must be positive, got {args.speed:g} km/h")
     _check_speed("--speed", args.speed)
     if args.method not in METHODS:
         raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
@@ -257,8 +255,7 @@ def cmd_simulate(args) -> int:
         check_output_file("--out", args.out, (".nc",))
     if args.plot:
         check_output_dir("--plot", args.plot)
-    if not 0.0 <= args.disturbance_mm <= 14.0:
-        raise UsageError(f"--disturbance-mm must lie in [0, 14] mm (the flange limit), got {args.disturbance_mm:g}")
+    check_disturbance(args.disturbance_mm)
     model = _load(args)
     model.params["V"] = args.speed / 3.6
     x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
@@ -405,13 +402,22 @@ def _speeds(text: str):
     return np.arange(a, b + 0.5 * step, step)
 
 
+def check_disturbance(mm: float) -> None:
+    """Refuse an initial wheelset offset outside [0, 14] mm (the flange limit)."""
+    if not 0.0 <= mm <= 14.0:
+        raise UsageError(f"--disturbance-mm must lie in [0, 14] mm (the flange limit), got {mm:g}")
+
+
 #: Most speeds of a sweep on the command line.
 MAX_SPEEDS = 5000
 
 
 def _check_speed(flag: str, kmh: float) -> None:
+    """Refuse a speed that is not positive or above the contact model's range."""
     from railsim.parameters import MAX_SPEED
 
+    if not (math.isfinite(kmh) and kmh > 0):
+        raise UsageError(f"{flag} must be positive, got {kmh:g} km/h")
     if not kmh <= 3.6 * MAX_SPEED:
         raise UsageError(f"{flag}: {kmh:g} km/h is above {3.6 * MAX_SPEED:.0f} km/h, beyond the contact model")
 

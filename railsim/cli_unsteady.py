@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railsim.cli import UsageError, _check_speed, _cycle_json, _kmh, _load, _mm, print_json
+from railsim.cli import UsageError, _check_speed, _cycle_json, _kmh, _load, _mm, check_disturbance, print_json
 from railsim.limits import check_steps
 from railsim.output_paths import PLOT_SUFFIXES, check_output_file
 from railsim.plots import LATERAL
@@ -191,18 +191,16 @@ def cmd_lyapunov(args) -> int:
     from railsim.analysis.lyapunov import lyapunov_spectrum
     from railsim.equilibrium import initial_state
 
-    if not (np.isfinite(args.speed) and args.speed > 0):
-        raise UsageError(f"--speed must be positive, got {args.speed:g} km/h")
+    _check_speed("--speed", args.speed)
+
     for flag in ("t_end", "dt"):
         value = getattr(args, flag)
         if not (np.isfinite(value) and value > 0):
             raise UsageError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
     if not 0 <= args.t_transient < args.t_end:
         raise UsageError(f"--t-transient must be in [0, --t-end), got {args.t_transient:g}")
-    _check_speed("--speed", args.speed)
     check_steps(args.t_end / args.dt, "shorten --t-end or lengthen --dt")
-    if not 0.0 <= args.disturbance_mm <= 14.0:
-        raise UsageError(f"--disturbance-mm must lie in [0, 14] mm (the flange limit), got {args.disturbance_mm:g}")
+    check_disturbance(args.disturbance_mm)
     if not 1 <= args.series_dim <= 20:
         raise UsageError(f"--series-dim must lie in [1, 20], got {args.series_dim}")
     if args.plot:

@@ -476,28 +476,49 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
     spec = [(model.state_index(e.state), float(e.value), int(e.direction)) for e in events]
     ts, xs, evt, evx = [np.array([t0])], [x[None, :].copy()], [], []
     t = t0
+    status, message = "ok", ""
     steps = rejected = calls = 0
+    ctrl = None  # step-size control carried from chunk to chunk
     try:
-        status, message, steps, rejected, calls = _dopri5_chunks(
-            model,
-            x,
-            t,
-            t0,
-            t_end,
-            output_dt,
-            rtol,
-            atol,
-            spec,
-            flange_limit,
-            progress,
-            chunk,
-            start,
-            h0,
-            ts,
-            xs,
-            evt,
-            evx,
-        )
+        while t < t_end - 1e-12:
+            t_next = min(t_end, t + max(chunk, output_dt))
+            r = model.core.dopri5(
+                t,
+                x,
+                t_next,
+                rtol=rtol,
+                atol=atol,
+                out_dt=output_dt,
+                events=spec,
+                h0=0.0 if h0 is None else h0,
+                ctrl=ctrl,
+            )
+            ctrl = r["ctrl"]
+            steps, rejected, calls = steps + r["steps"], rejected + r["rejected"], calls + r["rhs_calls"]
+            ts.append(r["t"][1:])
+            xs.append(r["x"][1:])
+            evt.append(r["event_t"])
+            evx.append(r["event_x"])
+            hit = _flange_check(model, r["x"][1:], r["t"][1:], flange_limit)
+            if hit is not None:
+                row, message = hit
+                ts[-1], xs[-1] = ts[-1][: row + 1], xs[-1][: row + 1]
+                status = "flange"
+                if _blown_up(model, xs[-1][-1], flange_limit):
+                    status, message = "diverged", _diverged_message(message, None, None)
+                break
+            if r["status"] != 0:
+                status = _DOPRI_STATUS.get(r["status"], "error")
+                last = r["x"][-1] if r["x"].shape[0] else x
+                t_last = float(r["t"][-1]) if r["t"].size else t
+                message = (
+                    _nonfinite_message(model, last, t_last)
+                    if status == "non-finite"
+                    else f"DOPRI5 stopped ({status}) at t = {t_last:.6g} s"
+                )
+                break
+            x, t = r["x"][-1].copy(), t_next
+            _progress(t - t0, t_end - t0, start, progress)
     except KeyboardInterrupt:
         status, message = _interrupted(ts)
     if status == "ok":
@@ -505,47 +526,6 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
     ev_t = np.concatenate(evt) if evt else np.zeros(0)
     ev_x = np.concatenate(evx) if evx else np.zeros((0, model.n_states))
     return np.concatenate(ts), np.concatenate(xs), status, message, ev_t, ev_x.reshape(-1, model.n_states)
-
-
-def _dopri5_chunks(
-    model, x, t, t0, t_end, output_dt, rtol, atol, spec, flange_limit, progress, chunk, start, h0, ts, xs, evt, evx
-):
-    """The DOPRI5 loop over chunks; appends to ``ts``, ``xs``, ``evt``, ``evx`` in place."""
-    status, message = "ok", ""
-    steps = rejected = calls = 0
-    ctrl = None  # step-size control carried from chunk to chunk
-    while t < t_end - 1e-12:
-        t_next = min(t_end, t + max(chunk, output_dt))
-        r = model.core.dopri5(
-            t, x, t_next, rtol=rtol, atol=atol, out_dt=output_dt, events=spec, h0=0.0 if h0 is None else h0, ctrl=ctrl
-        )
-        ctrl = r["ctrl"]
-        steps, rejected, calls = steps + r["steps"], rejected + r["rejected"], calls + r["rhs_calls"]
-        ts.append(r["t"][1:])
-        xs.append(r["x"][1:])
-        evt.append(r["event_t"])
-        evx.append(r["event_x"])
-        hit = _flange_check(model, r["x"][1:], r["t"][1:], flange_limit)
-        if hit is not None:
-            row, message = hit
-            ts[-1], xs[-1] = ts[-1][: row + 1], xs[-1][: row + 1]
-            status = "flange"
-            if _blown_up(model, xs[-1][-1], flange_limit):
-                status, message = "diverged", _diverged_message(message, None, None)
-            break
-        if r["status"] != 0:
-            status = _DOPRI_STATUS.get(r["status"], "error")
-            last = r["x"][-1] if r["x"].shape[0] else x
-            t_last = float(r["t"][-1]) if r["t"].size else t
-            message = (
-                _nonfinite_message(model, last, t_last)
-                if status == "non-finite"
-                else f"DOPRI5 stopped ({status}) at t = {t_last:.6g} s"
-            )
-            break
-        x, t = r["x"][-1].copy(), t_next
-        _progress(t - t0, t_end - t0, start, progress)
-    return status, message, steps, rejected, calls
 
 
 def _run_scipy(model, x, t0, t_end, method, output_dt, rtol, atol, flange_limit, h0):
