@@ -176,6 +176,7 @@ class Derivation:
 
     def system(self):
         """The explicit first-order system."""
+        from modelgen.outputs import output_channels
         from modelgen.system import ExplicitSystem
 
         rhs: list[sp.Expr] = list(self.velocities)
@@ -192,6 +193,7 @@ class Derivation:
             rhs=rhs,
             intermediates=[(i.symbol, i.expr) for i in self.intermediates],
             time=self.time,
+            outputs=output_channels(self),
         )
 
     def element_forces(self) -> dict[str, sp.Expr]:

@@ -169,12 +169,42 @@ def document(d: Derivation) -> str:
                 lab = f" ({i.label})" if i.label else ""
                 w(f"- {lab.strip(' ()') or i.symbol.name}: $${latex_name(i.symbol.name)} = {to_latex(i.expr, names)}$$")
         w("")
+    _outputs_section(d, names, w)
     if spec.corrections:
         w("## Corrections to Appendix A and assumptions\n")
         for c in spec.corrections:
             w(f"- **{c.get('equation', '')}**: {c.get('text', '')}")
         w("")
     return "\n".join(out) + "\n"
+
+
+def _outputs_section(d: Derivation, names: dict[sp.Symbol, str], w) -> None:
+    """The output channels: a table of all, and the definitions of those that are not element forces."""
+    from modelgen.outputs import output_channels
+
+    channels = output_channels(d)
+    if not channels:
+        return
+    w("## Output channels\n")
+    w(
+        "Computed by the generated `model_outputs` from the same intermediates as the right-hand side "
+        "(`railsim simulate --outputs`, `result.outputs()`). Element forces are those of the force elements "
+        "above; the wheel channels are defined below for the wheels of wheelset 1 (the others are alike).\n"
+    )
+    w("| channel | unit | what |")
+    w("|---|---|---|")
+    for c in channels:
+        w(f"| `{c.name}` | {c.unit} | {c.description} |")
+    w("")
+    elements = {el.name for el in d.spec.elements}
+    first = next((el.fields["suffix"] for el in d.spec.elements if el.kind == "wheel_rail_contact"), None)
+    for c in channels:
+        kinematic = c.name.startswith(("ay_", "az_")) or c.name.endswith(("_deflection", "_engaged"))
+        wheel1 = first is not None and c.name.endswith(first) and not kinematic
+        if c.name in elements or str(c.expr) == c.name or not (kinematic or wheel1):
+            continue
+        w(f"- `{c.name}` [{c.unit}]: $${latex_name(c.name)} = {to_latex(c.expr, names)}$$")
+    w("")
 
 
 def _body_notes(d: Derivation, body: str) -> list[str]:

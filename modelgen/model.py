@@ -82,6 +82,10 @@ class CompiledODE:
         for k, v in (defaults or {}).items():
             self.params[k] = v
         self._state_index = {n: i for i, n in enumerate(self.state_names)}
+        #: Output channels of the generated ``outputs`` function (names, SI units, descriptions).
+        self.output_names: list[str] = list(getattr(extension, "OUTPUT_NAMES", ()))
+        self.output_units: list[str] = list(getattr(extension, "OUTPUT_UNITS", ()))
+        self.output_descriptions: list[str] = list(getattr(extension, "OUTPUT_DESCRIPTIONS", ()))
 
     @property
     def n_states(self) -> int:
@@ -102,6 +106,21 @@ class CompiledODE:
     def jacobian(self, t: float, x: np.ndarray) -> np.ndarray:
         """Dense Jacobian df/dx, shape (n, n)."""
         return self.core.jacobian(t, np.ascontiguousarray(x, dtype=float))
+
+    def outputs(self, t: float, x: np.ndarray) -> dict[str, float]:
+        """The output channels at time ``t`` [s] and state ``x``, by name (SI units, see ``output_units``)."""
+        if not self.output_names:
+            return {}
+        y = self.core.outputs(t, np.ascontiguousarray(x, dtype=float))
+        return dict(zip(self.output_names, map(float, y)))
+
+    def outputs_many(self, t: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """The output channels at every row of ``X`` (times ``t`` [s]), shape (rows, n_outputs), in one C call."""
+        t = np.ascontiguousarray(t, dtype=float)
+        X = np.ascontiguousarray(X, dtype=float)
+        if not self.output_names:
+            return np.zeros((t.size, 0))
+        return self.core.outputs_many(t, X)
 
     def jacobian_sparsity(self):
         """Structural sparsity of the Jacobian as a ``scipy.sparse.csc_matrix`` of ones."""

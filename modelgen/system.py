@@ -21,6 +21,29 @@ import sympy as sp
 
 
 @dataclass
+class OutputChannel:
+    """A named quantity computed from the state for the engineer (not integrated).
+
+    Attributes
+    ----------
+    name : str
+        Channel name (a C identifier), e.g. ``Q_L1``.
+    expr : sympy.Expr
+        Its definition in terms of the time, states, parameters and the
+        system's intermediates.
+    unit : str
+        SI unit, e.g. ``N`` or ``m/s^2`` (``1`` for ratios and flags).
+    description : str
+        What it is, in the paper's terms.
+    """
+
+    name: str
+    expr: sp.Expr
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass
 class ExplicitSystem:
     """An explicit ODE system ``dx/dt = f(t, x; p)``.
 
@@ -38,6 +61,9 @@ class ExplicitSystem:
         Ordered definitions used by ``rhs`` (each may use earlier ones).
     time : sympy.Symbol
         The independent variable.
+    outputs : list of OutputChannel
+        Output channels computed by the generated ``outputs`` function
+        (element forces, wheel loads, ...), in channel order.
     """
 
     name: str
@@ -46,6 +72,7 @@ class ExplicitSystem:
     rhs: list[sp.Expr]
     intermediates: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     time: sp.Symbol = field(default_factory=lambda: sp.Symbol("t", real=True))
+    outputs: list[OutputChannel] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if len(self.rhs) != len(self.states):
@@ -68,6 +95,15 @@ class ExplicitSystem:
             if unknown:
                 bad = ", ".join(sorted(map(str, unknown)))
                 raise ValueError(f"system {self.name!r}: rhs of {s} uses undefined symbols {bad}")
+        channels: set[str] = set()
+        for o in self.outputs:
+            if o.name in channels:
+                raise ValueError(f"system {self.name!r}: the output channel {o.name!r} is defined twice")
+            channels.add(o.name)
+            unknown = sp.sympify(o.expr).free_symbols - known
+            if unknown:
+                bad = ", ".join(sorted(map(str, unknown)))
+                raise ValueError(f"system {self.name!r}: output {o.name} uses undefined symbols {bad}")
 
     @property
     def state_names(self) -> list[str]:
@@ -89,7 +125,14 @@ class ExplicitSystem:
             h.update(b"|" + sp.srepr(w).encode() + b"=" + sp.srepr(e).encode())
         for e in self.rhs:
             h.update(b"|" + sp.srepr(sp.sympify(e)).encode())
+        for o in self.outputs:
+            h.update(f"|out {o.name} [{o.unit}] {o.description}=".encode() + sp.srepr(sp.sympify(o.expr)).encode())
         return h.hexdigest()
+
+    @property
+    def output_names(self) -> list[str]:
+        """Names of the output channels, in order."""
+        return [o.name for o in self.outputs]
 
 
 @dataclass
