@@ -36,11 +36,13 @@ from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
-from modelgen.ccode import DEFAULT_CHUNK, CModule
 from modelgen.cython_code import PYX_TEMPLATE, pyx_source
-from modelgen.flags import COMPILE_ARGS
-from modelgen.system import ExplicitSystem, jacobian_chain
+from modelgen.flags import COMPILE_ARGS, DEFAULT_CHUNK
+
+if TYPE_CHECKING:  # SymPy is imported only to emit code, not to load a cached module
+    from modelgen.system import ExplicitSystem
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
 RUNTIME_HEADER = RUNTIME_DIR / "rt.h"
@@ -70,15 +72,13 @@ class EmittedModel:
 
 
 def tool_versions() -> str:
-    """Versions that change generated or compiled code."""
-    import Cython
-    import numpy
-    import sympy
+    """Versions that change generated or compiled code (read from the installed metadata: no imports)."""
+    from importlib.metadata import version
 
     cc = sysconfig.get_config_var("CC") or "cc"
     return (
-        f"python={platform.python_version()} sympy={sympy.__version__} cython={Cython.__version__} "
-        f"numpy={numpy.__version__} cc={cc} machine={platform.machine()} codegen={CODEGEN_VERSION}"
+        f"python={platform.python_version()} sympy={version('sympy')} cython={version('Cython')} "
+        f"numpy={version('numpy')} cc={cc} machine={platform.machine()} codegen={CODEGEN_VERSION}"
     )
 
 
@@ -160,6 +160,9 @@ def emit_sources(
     directory.mkdir(parents=True, exist_ok=True)
     base = module.rsplit(".", 1)[-1]
     fingerprint = system.fingerprint()
+    from modelgen.ccode import CModule
+    from modelgen.system import jacobian_chain
+
     chain = jacobian_chain(system)
     c_text = CModule(system, chain, chunk=chunk).source(header=header)
     n_cubic, n_pwl = n_tables if n_tables is not None else count_tables(system)
@@ -174,6 +177,7 @@ def emit_sources(
         n_cubic=n_cubic,
         n_pwl=n_pwl,
         metadata=metadata,
+        outputs=[(o.name, o.unit, o.description) for o in system.outputs],
     )
     _write_if_changed(c_file, c_text)
     _write_if_changed(pyx_file, pyx_text)

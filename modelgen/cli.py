@@ -80,7 +80,7 @@ def _run(args) -> int:
         state = "up to date" if rep.up_to_date else f"written in {rep.seconds:.1f} s"
         print(f"modelgen: {out}: {state} (fingerprint {rep.fingerprint[:16]})", file=sys.stderr)
         if not args.no_compile:
-            compile_generated(out, rep.name, verbose=True)
+            compile_generated(out, rep.name, verbose=True, spec_path=spec)
             print(f"modelgen: compiled and cached ({time.perf_counter() - t0:.1f} s in all)", file=sys.stderr)
         return 0
     if args.command == "check":

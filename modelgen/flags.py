@@ -14,3 +14,6 @@ COMPILE_ARGS: tuple[str, ...] = (
     "-Wno-unused-function",
     "-Wno-unused-variable",
 )
+
+#: Statements per generated C function before it is split (compile time grows super-linearly with length).
+DEFAULT_CHUNK = 1000

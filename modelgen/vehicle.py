@@ -40,26 +40,223 @@ class GenerateReport:
     name: str
 
 
-def generation_key(spec_path: Path) -> str:
-    """Hash of everything generated code depends on: spec, modelgen sources, SymPy, Python."""
-    import sympy
+def _generator_digest(h) -> None:
+    """Feed ``h`` with what generated code depends on besides the spec: modelgen's sources, SymPy, Python."""
+    from importlib.metadata import version
 
-    h = hashlib.sha256()
-    h.update(Path(spec_path).read_bytes())
     for src in sorted(PACKAGE_DIR.glob("*.py")) + [PACKAGE_DIR / "runtime" / "rt.h"]:
         h.update(src.name.encode() + b"\0" + src.read_bytes())
-    h.update(f"sympy={sympy.__version__} python={platform.python_version_tuple()[:2]}".encode())
+    h.update(f"sympy={version('sympy')} python={platform.python_version_tuple()[:2]}".encode())
+
+
+def generation_key(spec_path: Path) -> str:
+    """Hash of everything generated code depends on: spec, modelgen sources, SymPy, Python."""
+    h = hashlib.sha256()
+    h.update(Path(spec_path).read_bytes())
+    _generator_digest(h)
     return h.hexdigest()
+
+
+#: Fields of a spec that are runtime inputs of the compiled module, not code: parameter values and
+#: their documentation, piecewise-linear characteristics, the model's title and description.
+RUNTIME_PARAMETER_FIELDS = ("value", "unit", "description", "source")
+RUNTIME_TABLE_FIELDS = ("x", "y", "x_unit", "y_unit", "description", "source")
+RUNTIME_MODEL_FIELDS = ("title", "description")
+
+
+def _read_toml(spec_path: Path) -> dict:
+    """The raw TOML of a spec; a file that is not valid TOML gets :func:`load_spec`'s one-line error."""
+    import tomllib
+
+    try:
+        return tomllib.loads(Path(spec_path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+        from modelgen.spec import load_spec
+
+        load_spec(spec_path)  # raises the SpecError that names the file and the problem
+        raise
+
+
+def _structure(raw: dict) -> dict:
+    """``raw`` without its runtime inputs (see :data:`RUNTIME_PARAMETER_FIELDS`)."""
+    out = json.loads(json.dumps(raw, default=str))
+    model = out.get("model")
+    if isinstance(model, dict):
+        for k in RUNTIME_MODEL_FIELDS:
+            model.pop(k, None)
+    params = out.get("parameters")
+    if isinstance(params, dict):
+        for pdef in params.values():
+            if isinstance(pdef, dict):
+                for k in RUNTIME_PARAMETER_FIELDS:
+                    pdef.pop(k, None)
+    for t in out.get("table") or []:
+        if isinstance(t, dict) and t.get("kind") == "pwl":
+            for k in RUNTIME_TABLE_FIELDS:
+                t.pop(k, None)
+    return out
+
+
+def structure_key(spec_path: Path) -> str:
+    """Cache key of the compiled module of a spec: its structure, modelgen, the compiler and the tools.
+
+    Everything but the runtime inputs (parameter values, piecewise-linear
+    characteristics, descriptions) enters the key, so a spec whose numbers
+    alone changed reuses the compiled module: ``modelgen build`` and
+    ``railsim.load_vehicle(spec=...)`` share it.  Needs neither SymPy nor
+    the derivation (a few milliseconds).
+    """
+    from modelgen.build import COMPILE_ARGS, tool_versions
+
+    h = hashlib.sha256(b"spec-structure\0")
+    h.update(json.dumps(_structure(_read_toml(spec_path)), sort_keys=True).encode())
+    _generator_digest(h)
+    h.update(" ".join(COMPILE_ARGS).encode() + tool_versions().encode())
+    return h.hexdigest()
+
+
+def runtime_values(spec_path: Path) -> dict:
+    """The runtime inputs of a spec, read without SymPy: title, parameters and piecewise-linear tables.
+
+    Returns
+    -------
+    dict
+        ``spec`` (the file name), ``title``, ``description``; ``parameters``: list of {name, value,
+        unit, description, source, signed} in spec order; ``tables``: name ->
+        {x, y, x_unit, y_unit, description, source} for the piecewise-linear
+        tables.  Values are as written (SI); checking them is the caller's.
+    """
+    raw = _read_toml(spec_path)
+    model = raw.get("model") if isinstance(raw.get("model"), dict) else {}
+    params = []
+    for name, pdef in (raw.get("parameters") or {}).items():
+        pdef = pdef if isinstance(pdef, dict) else {}
+        params.append(
+            {
+                "name": name,
+                "value": pdef.get("value"),
+                **{k: str(pdef.get(k, "")) for k in ("unit", "description", "source")},
+                "signed": pdef.get("signed") is True,
+            }
+        )
+    tables = {}
+    for t in raw.get("table") or []:
+        if isinstance(t, dict) and t.get("kind") == "pwl":
+            tables[str(t.get("name"))] = {k: t.get(k, [] if k in "xy" else "") for k in RUNTIME_TABLE_FIELDS}
+    return {
+        "spec": Path(spec_path).name,
+        "title": str(model.get("title", "")),
+        "description": str(model.get("description", "")),
+        "parameters": params,
+        "tables": tables,
+    }
+
+
+def _spec_name(spec_path: Path) -> str:
+    """The model name of a spec (validated: one line of :func:`load_spec` when it is not an identifier)."""
+    import re
+
+    raw = _read_toml(spec_path)
+    name = raw.get("model", {}).get("name") if isinstance(raw.get("model"), dict) else None
+    if not (isinstance(name, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,63}", name)):
+        from modelgen.spec import load_spec
+
+        load_spec(spec_path)
+        raise ValueError(f"{spec_path}: [model] name must be an identifier")
+    return name
+
+
+def compile_spec(spec_path: Path, out_dir: Path | None = None, verbose: bool = False):
+    """The compiled module of a spec, from the cache (key :func:`structure_key`) or built now.
+
+    Parameters
+    ----------
+    spec_path : Path
+        The topology spec.
+    out_dir : Path, optional
+        Its generated sources (as written by :func:`generate`); when they are
+        current they are compiled as they are, otherwise the spec is derived.
+    verbose : bool
+        Report compilations on stderr.
+
+    Returns
+    -------
+    ModuleType
+        The loaded extension.  Its parameter values are those of the spec
+        that first built it: read the runtime inputs with
+        :func:`runtime_values`.
+    """
+    from modelgen.build import EmittedModel, build_from_key, emit_sources
+
+    spec_path = Path(spec_path)
+    name = _spec_name(spec_path)
+    key = structure_key(spec_path)
+
+    def emit(directory: Path, module: str) -> EmittedModel:
+        if out_dir is not None and not _generated_problem(Path(out_dir), spec_path)[0]:
+            src = Path(out_dir)
+            shutil.copy2(src / f"{name}_model.c", directory / f"{name}_model.c")
+            shutil.copy2(src / "rt.h", directory / "rt.h")
+            shutil.copy2(src / f"{name}.pyx", directory / f"{module}.pyx")
+            return EmittedModel(directory, module, directory / f"{name}_model.c", directory / f"{module}.pyx", "", 0.0)
+        from modelgen.derive import derive
+        from modelgen.spec import load_spec
+
+        spec = load_spec(spec_path)
+        system = derive(spec).system()
+        n_cubic = sum(1 for t in spec.tables.values() if t.kind == "contact")
+        n_pwl = sum(1 for t in spec.tables.values() if t.kind == "pwl")
+        meta = json.dumps(metadata(spec, system), indent=None, sort_keys=True)
+        return emit_sources(
+            system,
+            directory,
+            module,
+            n_tables=(n_cubic, n_pwl),
+            metadata=meta,
+            header=f"/* Model {spec.name!s} from {spec.path.name}; fingerprint {system.fingerprint()} */",
+        )
+
+    return build_from_key(key, name, emit, verbose=verbose)[0]
+
+
+def state_info(spec) -> list[dict]:
+    """Role of every state, in state-vector order: name, kind, body, DOF and SI unit.
+
+    ``kind`` is ``position``, ``velocity`` or ``internal`` (a series damper's
+    coordinate); positions of translations are in m, of rotations in rad,
+    velocities per second; internal states are displacements along the
+    element's axis [m].
+    """
+    from modelgen.spec import COORDINATES
+
+    out: list[dict] = []
+    for kind, prefix, per in (("position", "", ""), ("velocity", "d", "/s")):
+        for b in spec.bodies.values():
+            for c in b.dofs:
+                unit = "m" if COORDINATES[c][0] == "translation" else "rad"
+                out.append(
+                    {"name": f"{prefix}{c}_{b.name}", "kind": kind, "body": b.name, "dof": c, "unit": unit + per}
+                )
+    for el in spec.elements:
+        if el.kind == "series_damper":
+            body = el.fields["damper_end"].body
+            out.append({"name": el.fields["state"], "kind": "internal", "body": body, "dof": el.name, "unit": "m"})
+    return out
 
 
 def metadata(spec, system) -> dict:
     """The model's metadata stored in the compiled module (no SymPy needed to read)."""
+    info = state_info(spec)
+    if [i["name"] for i in info] != system.state_names:
+        raise AssertionError("state_info does not follow the derivation's state order")
     return {
         "name": spec.name,
         "title": spec.title,
         "spec": spec.path.name,
         "fingerprint": system.fingerprint(),
         "states": system.state_names,
+        "state_info": info,
+        "outputs": [{"name": o.name, "unit": o.unit, "description": o.description} for o in system.outputs],
         "parameters": [
             {"name": p.name, "value": p.value, "unit": p.unit, "description": p.description, "source": p.source}
             for p in spec.parameters.values()
@@ -264,15 +461,22 @@ def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, 
     return sorted(stale)
 
 
-def compile_generated(out_dir: Path = DEFAULT_OUT, name: str = "paper_vehicle", verbose: bool = False):
+def compile_generated(
+    out_dir: Path = DEFAULT_OUT, name: str = "paper_vehicle", verbose: bool = False, spec_path: Path = DEFAULT_SPEC
+):
     """Compile the generated sources of ``out_dir`` into the cache; return the loaded module.
 
-    Needs Cython and a C compiler but not SymPy.  The cache key is the hash
-    of the generated text, the compiler flags and the tool versions.
+    Needs Cython and a C compiler but not SymPy.  When ``out_dir`` is current
+    for ``spec_path`` the cache key is the spec's :func:`structure_key` (the
+    one ``load_vehicle(spec=...)`` uses); otherwise the hash of the generated
+    text, the compiler flags and the tool versions.
     """
     from modelgen.build import COMPILE_ARGS, EmittedModel, build_from_key, tool_versions
 
     out_dir = Path(out_dir)
+    if Path(spec_path).is_file() and not _generated_problem(out_dir, Path(spec_path))[0]:
+        if _spec_name(Path(spec_path)) == name:
+            return compile_spec(Path(spec_path), out_dir, verbose=verbose)
     c_file = out_dir / f"{name}_model.c"
     pyx = out_dir / f"{name}.pyx"
     rt = out_dir / "rt.h"
