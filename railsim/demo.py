@@ -5,8 +5,11 @@ loads, the first wheelset displaced 3 mm from it, RK4 at dt = 1e-4 s (the
 paper's method).  Prints the nominal amplitudes (half the peak-to-peak over
 the final 5 s) of every wheelset, frame and the car body beside the paper's
 (Sect. 3.1–3.2) and the dominant frequencies, and writes time histories and
-phase trajectories, spectra, stroboscopic samples, the NetCDF results and a
-JSON summary into ``out/demo/``.
+phase trajectories, spectra, stroboscopic samples, the NetCDF results (with
+the output channels) and a JSON summary into ``out/demo/``, and the running
+safety of both cases: Y/Q, the track-shifting force sum Y and the wheel
+unloading against their limits, and the bump stops' engagement
+(:mod:`railsim.safety`).
 
 Then the nonlinear critical speed under steady loads (Sect. 3.1, Fig. 8) by
 path following, beside the paper's 524 km/h: for the default pair and for
@@ -32,6 +35,7 @@ from pathlib import Path
 import railsim
 from railsim.equilibrium import initial_state
 from railsim.jsonout import dumps
+from railsim.parameters import MAX_SPEED
 from railsim.plots import LATERAL, plot_sections, plot_spectra, plot_time_histories
 
 #: The paper's nonlinear critical speed under steady aerodynamic loads [km/h] (Sect. 3.1).
@@ -48,9 +52,12 @@ PAPER = {
 
 def run_case(aero: str, speed_kmh: float, t_end: float, dt: float, window: float):
     """Equilibrium, disturbance, RK4; returns (summary, result, model)."""
+    from railsim.safety import safety_quotients
+
     model = railsim.load_vehicle(aero=aero, V=speed_kmh / 3.6)
     x0 = initial_state(model, disturbance=3e-3)
     res = railsim.simulate(model, t_end=t_end, dt=dt, x0=x0, output_dt=1e-3)
+    safety = safety_quotients(res, window=window)
     summary = {
         "aero": aero,
         "status": res.status,
@@ -61,6 +68,9 @@ def run_case(aero: str, speed_kmh: float, t_end: float, dt: float, window: float
         "dominant_frequency_hz": res.dominant_frequency("y_w1", window),
         "contact": model.contact_table.description,
         "equilibrium_y_c_mm": 1e3 * x0[model.state_index("y_c")],
+        "safety": safety.as_dict(),
+        "safety_lines": safety.lines(),
+        "max_outputs": res.max_outputs(window),
     }
     return summary, res, model
 
@@ -82,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"railsim demo: {aero} aerodynamic loads, {args.speed:g} km/h ...", file=sys.stderr)
         case, res, model = run_case(aero, args.speed, args.t_end, args.dt, window)
         plot_time_histories(res, out / f"time_histories_{aero}.png", window=window)
-        res.save(out / f"result_{aero}.nc")
+        res.save(out / f"result_{aero}.nc", outputs=True)
         results[aero] = res
         summary["cases"][aero] = case
     plot_spectra(results, out / "spectrum_y_w1.png", window=window)
@@ -128,11 +138,18 @@ def main(argv: list[str] | None = None) -> int:
         f"status: {s['status']} / {u['status']}; wall time {s['wall_s']:.2f} s + {u['wall_s']:.2f} s "
         f"for {2 * args.t_end:g} s simulated"
     )
+    print(
+        f"Running safety at {args.speed:g} km/h over the last {window:g} s (2 m sliding mean; limits: Y/Q 0.8 "
+        "EN 14363, sum Y 10 + P/3 kN Prud'homme, dQ/Q0 0.9 EN 14067-6):"
+    )
+    for aero in ("steady", "unsteady"):
+        for line in summary["cases"][aero]["safety_lines"]:
+            print(f"  {aero:<8} {line}")
     print(f"Nonlinear critical speed under steady loads (path following), paper {PAPER_CRITICAL_KMH:g} km/h:")
     for c in summary["critical_speed"]:
         nl, lin = c["nonlinear_critical_speed_kmh"], c["linear_critical_speed_kmh"]
         nl_text = f"{nl:7.1f} km/h" if nl else "   none found"
-        lin_text = f"{lin:.1f} km/h" if lin else "none below 1500 km/h"
+        lin_text = f"{lin:.1f} km/h" if lin else f"none up to {3.6 * MAX_SPEED:.0f} km/h"
         print(
             f"  {c['contact']:<26} {nl_text} (paper {PAPER_CRITICAL_KMH:g}); linear {lin_text}; "
             f"{c['branch'] or 'no hunting cycle'}; {c['wall_s']:.0f} s"
