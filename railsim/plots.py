@@ -1,4 +1,9 @@
-"""Figures (matplotlib, Agg backend): contact geometry (paper, Fig. 7) and time histories."""
+"""Figures (matplotlib, Agg backend): contact geometry (paper, Fig. 7), time histories, sections, spectra,
+root loci, bifurcation diagrams and vibration forms.
+
+States are stored in SI units (m, rad, m/s, rad/s) and drawn in mm and mrad
+(:func:`state_scale_and_unit`); every axis that shows a state says its unit.
+"""
 
 from __future__ import annotations
 
@@ -49,27 +54,142 @@ def plot_contact(geometry, path: str | Path) -> Path:
 
 LATERAL = ("y_w1", "y_w2", "y_w3", "y_w4", "y_f1", "y_f2", "y_c")
 
+#: Leading parts of state names (before the first "_") of translations [m] and rotations [rad]
+#: (DESIGN, section 4: ``y_w1``, ``z_f1``, ``phi_c``, ``beta_f1``, ``psi_w1``; damper states ``y_hxL1``).
+TRANSLATION_KINDS = ("y", "z")
+ROTATION_KINDS = ("phi", "beta", "psi")
 
-def plot_time_histories(result, path: str | Path, names=LATERAL, window: float | None = None) -> Path:
+#: Prefixes of the damper internal states (displacements [m], not DOFs of a body).
+DAMPER_PREFIXES = ("y_hx", "y_sx")
+
+#: Plot unit and factor from SI of each SI unit.
+_DISPLAY_UNITS = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "m/s": (1e3, "mm/s"), "rad/s": (1e3, "mrad/s")}
+
+#: Fewer points than this in a Poincaré section or a stroboscopic map show no structure; the figures say so.
+MIN_MAP_POINTS = 50
+
+
+def state_scale_and_unit(name: str, si_unit: str | None = None) -> tuple[float, str]:
+    """Factor from SI and the unit in which a state is drawn.
+
+    Parameters
+    ----------
+    name : str
+        State name. Without ``si_unit`` its unit follows the vehicle's naming
+        (DESIGN, section 4): ``y_*``, ``z_*`` (and the damper states
+        ``y_hxL1`` … ``y_sxR2``) are displacements [m], ``phi_*``, ``beta_*``,
+        ``psi_*`` angles [rad], and a leading ``d`` (``dy_w1``, ``dpsi_w1``)
+        marks the velocity of the state named by the rest.
+    si_unit : str, optional
+        The state's SI unit when known (``m``, ``rad``, ``m/s``, ``rad/s``);
+        it takes precedence over the name.
+
+    Returns
+    -------
+    factor : float
+        Multiply the SI values by this (1e3 for m -> mm, rad -> mrad, m/s -> mm/s, rad/s -> mrad/s).
+    unit : str
+        The plot unit; ``si_unit`` (or "" when unknown) with factor 1 for other states.
+    """
+    if si_unit is not None:
+        return _DISPLAY_UNITS.get(si_unit, (1.0, si_unit))
+    base, rate = name, ""
+    if name.startswith("d") and _kind(name[1:]) is not None:
+        base, rate = name[1:], "/s"
+    kind = _kind(base)
+    if kind is None:
+        return 1.0, ""
+    return 1e3, ("mm" if kind == "m" else "mrad") + rate
+
+
+def _kind(name: str) -> str | None:
+    """``m`` or ``rad`` for a displacement or angle state of the vehicle's naming, None otherwise."""
+    head, sep, rest = name.partition("_")
+    if not sep or not rest:
+        return None
+    if head in TRANSLATION_KINDS:
+        return "m"
+    if head in ROTATION_KINDS:
+        return "rad"
+    return None
+
+
+def state_label(name: str, si_unit: str | None = None) -> str:
+    """Axis label of a state with its plot unit, e.g. ``dpsi_w1 [mrad/s]`` (just the name when unknown)."""
+    _, unit = state_scale_and_unit(name, si_unit)
+    return f"{name} [{unit}]" if unit else name
+
+
+def _scaled(name: str, values) -> np.ndarray:
+    """SI values of state ``name`` in its plot unit."""
+    return state_scale_and_unit(name)[0] * np.asarray(values, dtype=float)
+
+
+def plot_time_histories(
+    result, path: str | Path, names=LATERAL, window: float | None = None, *, zoom: float | None = 0.5
+) -> Path:
     """Time histories and phase trajectories of the lateral motions (paper, Figs. 9 and 12).
 
-    Left column: y(t) [mm]; right column: ẏ against y over the final
-    ``window`` seconds (all of the run for None).
+    One row per state. Left: the whole run x(t); middle: its last ``zoom``
+    seconds (shaded on the left), where single oscillation cycles are
+    readable; right: the velocity against the state over the final
+    ``window`` seconds (all of the run for None). Units per state from
+    :func:`state_scale_and_unit` (y [mm], ẏ [mm/s], angles [mrad]).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run; a missing velocity ``d<name>`` is differentiated from the state.
+    path : path
+        The figure to write.
+    names : sequence of str
+        The states, one row each.
+    window : float, optional
+        Final part of the run in the phase plots [s].
+    zoom : float, optional
+        Length of the zoom window [s]; None or 0 for no zoom column.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(len(names), 2, figsize=(11, 1.6 * len(names) + 1), squeeze=False)
+    ncols = 3 if zoom else 2
+    widths = [3, 2, 2] if zoom else [3, 2]
+    fig, axes = plt.subplots(
+        len(names),
+        ncols,
+        figsize=(4.6 * ncols, 1.6 * len(names) + 1),
+        squeeze=False,
+        gridspec_kw={"width_ratios": widths},
+    )
     sel = result.window(window)
+    near = result.window(zoom) if zoom else None
     for row, name in enumerate(names):
-        y = 1e3 * result.dof(name)
-        v = 1e3 * result.dof("d" + name) if ("d" + name) in result.state_names else np.gradient(y, result.t)
+        y = _scaled(name, result.dof(name))
+        vname = "d" + name
+        if vname in result.state_names:
+            v, vlabel = _scaled(vname, result.dof(vname)), state_label(vname)
+        else:
+            _, unit = state_scale_and_unit(name)
+            v, vlabel = np.gradient(y, result.t), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
         axes[row, 0].plot(result.t, y, lw=0.7)
-        axes[row, 0].set_ylabel(f"{name} [mm]")
-        axes[row, 1].plot(y[sel], v[sel], lw=0.5)
-        axes[row, 1].set_ylabel(f"d{name} [mm/s]")
+        axes[row, 0].set_ylabel(state_label(name))
+        if zoom:
+            axes[row, 0].axvspan(result.t[near][0], result.t[-1], color="0.85", lw=0)
+            axes[row, 1].plot(result.t[near], y[near], lw=0.9)
+        axes[row, -1].plot(y[sel], v[sel], lw=0.5)
+        axes[row, -1].set_ylabel(vlabel)
         for ax in axes[row]:
             ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
-    axes[-1, 1].set_xlabel("lateral displacement [mm]")
+    if zoom:
+        axes[0, 1].set_title(f"last {zoom:g} s", fontsize=9)
+        axes[-1, 1].set_xlabel("t [s]")
+    units = {state_scale_and_unit(n)[1] for n in names}
+    what = {"mm": "displacement", "mrad": "angle"}
+    if len(units) == 1 and (unit := units.pop()):
+        axes[-1, -1].set_xlabel(f"{what.get(unit, 'state')} of each row [{unit}]")
+    else:
+        axes[-1, -1].set_xlabel("state of each row (unit as on the left)")
+    if window is not None:
+        axes[0, -1].set_title(f"phase plot, last {window:g} s", fontsize=9)
     fig.suptitle(_title(result))
     return _save(fig, plt, path)
 
@@ -77,19 +197,21 @@ def plot_time_histories(result, path: str | Path, names=LATERAL, window: float |
 def plot_sections(points, state_names, pairs, path: str | Path, title: str = "") -> Path:
     """Projections of Poincaré-section or stroboscopic points on pairs of states (Figs. 10 and 14).
 
-    ``points`` has one row per point and one column per state of ``state_names``.
+    ``points`` has one row per point and one column per state of
+    ``state_names`` [SI]; each axis is drawn in its state's unit
+    (:func:`state_scale_and_unit`: mm, mrad, mm/s, mrad/s).
     """
     plt = _pyplot()
     n = len(pairs)
     cols = min(3, n)
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.6 * rows), squeeze=False)
-    pts = np.asarray(points)
+    pts = np.asarray(points, dtype=float).reshape(-1, len(state_names))
     for k, (a, b) in enumerate(pairs):
         ax = axes[k // cols, k % cols]
         ia, ib = state_names.index(a), state_names.index(b)
-        ax.plot(1e3 * pts[:, ia], 1e3 * pts[:, ib], ".", ms=3)  # m -> mm, rad -> mrad
-        ax.set(xlabel=f"{a} [mm or mrad]", ylabel=f"{b} [mm or mrad]")
+        ax.plot(_scaled(a, pts[:, ia]), _scaled(b, pts[:, ib]), ".", ms=3)
+        ax.set(xlabel=state_label(a), ylabel=state_label(b))
         ax.grid(alpha=0.3)
     for k in range(n, rows * cols):
         axes[k // cols, k % cols].axis("off")
@@ -106,8 +228,10 @@ def plot_spectra(results: dict, path: str | Path, name: str = "y_w1", window: fl
     for label, res in results.items():
         sel = res.window(window)
         f, a = spectrum(res.t[sel], res.dof(name)[sel])
-        ax.loglog(f[1:], 1e3 * a[1:], lw=0.9, label=label)
-    ax.set(xlabel="frequency [Hz]", ylabel=f"amplitude of {name} [mm]", title=f"Spectrum of {name}")
+        ax.loglog(f[1:], _scaled(name, a[1:]), lw=0.9, label=label)
+    _, unit = state_scale_and_unit(name)
+    ylabel = f"amplitude of {name}" + (f" [{unit}]" if unit else "")
+    ax.set(xlabel="frequency [Hz]", ylabel=ylabel, title=f"Spectrum of {name}")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     return _save(fig, plt, path)
@@ -134,45 +258,222 @@ def _save(fig, plt, path: str | Path) -> Path:
 
 
 def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) -> Path:
-    """Root locus coloured by speed, damping ratios versus speed, and the critical mode shape."""
+    """Root locus, damping ratios and frequencies versus speed, and the critical mode shape.
+
+    Six panels: (a) the root locus (Re s against Im s / 2π) of the drawn
+    modes, zoomed to the least-damped ones (:func:`root_locus_limits`), an
+    open circle at the lowest and a filled one at the highest speed; (b) the
+    damping ratio −Re s / |s| and (c) the damped frequency against speed;
+    (d, e) the critical mode shape as vector diagrams, translations [mm] and
+    rotations [mrad] of one eigenvector scaled so that its largest
+    translation is 1 mm (so the two panels compare: a rotation of 1 mrad per
+    mm), phases relative to that translation; (f) the legend. The modes drawn
+    are the ``max_modes`` oscillatory tracked modes with the smallest damping
+    ratio anywhere in the sweep, each in its own colour and labelled by its
+    dominant DOFs (:func:`railsim.stability.label_mode`) and its frequency
+    where it is least damped.
+
+    Parameters
+    ----------
+    sweep : railsim.stability.EigenSweep
+        The sweep over the speed ``V`` [m/s].
+    path : path
+        The figure to write.
+    critical : railsim.stability.CriticalSpeed, optional
+        The linear critical speed and its mode (panels d and e; marked in a–c).
+    max_modes : int
+        Most tracked modes drawn.
+    """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
-    kmh = 3.6 * sweep.values
-    # the least-damped tracked modes at the end of the sweep
-    order = np.argsort([-sweep.track(m)[-1].real for m in range(sweep.tracks.shape[1])])[:max_modes]
-    for m in order:
+    modes = least_damped_modes(sweep, max_modes)
+    colours = distinct_colours(len(modes))
+    labels = mode_labels(sweep, modes)
+    kmh = 3.6 * np.asarray(sweep.values, dtype=float)
+    fig, axes = plt.subplots(2, 3, figsize=(16, 9.2))
+    locus, damping, freq, trans, rot, legend = axes.ravel()
+    for m, colour, label in zip(modes, colours, labels, strict=True):
         s = sweep.track(m)
-        sc = axes[0].scatter(s.real, s.imag / (2 * np.pi), c=kmh, s=10, cmap="viridis")
+        f = np.abs(s.imag) / (2 * np.pi)
         zeta = -s.real / np.maximum(np.abs(s), 1e-300)
-        axes[1].plot(kmh, zeta, lw=1, label=sweep.labels[m][:28])
-    axes[0].axvline(0, color="k", lw=0.6)
-    axes[0].set(xlabel="Re s [1/s]", ylabel="Im s / 2π [Hz]", title="root locus")
-    fig.colorbar(sc, ax=axes[0], label="speed [km/h]")
-    axes[1].axhline(0, color="k", lw=0.6)
-    axes[1].set(xlabel="speed [km/h]", ylabel="damping ratio", title="least-damped modes", ylim=(-0.2, 0.6))
-    axes[1].legend(fontsize=6)
-    if critical is not None:
-        shape = critical.shape
-        for name, (amp, ph) in shape.items():
-            if amp > 0.05:
-                axes[2].annotate(
-                    "",
-                    xy=(amp * np.cos(ph), amp * np.sin(ph)),
-                    xytext=(0, 0),
-                    arrowprops={"arrowstyle": "->", "lw": 0.8},
-                )
-                axes[2].text(1.05 * amp * np.cos(ph), 1.05 * amp * np.sin(ph), name, fontsize=6)
-        axes[2].set(
-            xlim=(-1.2, 1.2),
-            ylim=(-1.2, 1.2),
-            aspect="equal",
-            title=f"mode shape at {3.6 * critical.speed:.1f} km/h, {critical.frequency_hz:.2f} Hz",
-        )
-    else:
-        axes[2].axis("off")
-    for ax in axes[:2]:
+        locus.plot(s.real, f, "-", color=colour, lw=1.1, label=label)
+        locus.plot(s.real[0], f[0], "o", color=colour, mfc="white", ms=4)
+        locus.plot(s.real[-1], f[-1], "o", color=colour, ms=4)
+        damping.plot(kmh, zeta, "-", color=colour, lw=1.1)
+        freq.plot(kmh, f, "-", color=colour, lw=1.1)
+    xlim, ylim = root_locus_limits(sweep, modes)
+    locus.axvline(0.0, color="k", lw=0.6)
+    locus.set(xlim=xlim, ylim=ylim, xlabel="Re s [1/s]", ylabel="Im s / 2π [Hz]")
+    locus.set_title(f"(a) root locus, {kmh[0]:.0f} (○) to {kmh[-1]:.0f} km/h (●)", fontsize=10)
+    damping.axhline(0.0, color="k", lw=0.6)
+    damping.set(xlabel="speed [km/h]", ylabel="damping ratio −Re s / |s| [-]", ylim=_damping_limits(sweep, modes))
+    damping.set_title("(b) damping ratio", fontsize=10)
+    freq.set(xlabel="speed [km/h]", ylabel="damped frequency [Hz]", ylim=(0.0, ylim[1]))
+    freq.set_title("(c) frequency", fontsize=10)
+    for ax in (locus, damping, freq):
         ax.grid(alpha=0.3)
+    if critical is not None:
+        s_c = critical.point.eigenvalues[0]
+        locus.plot(s_c.real, abs(s_c.imag) / (2 * np.pi), "*", color="k", ms=10, label="critical mode")
+        for ax in (damping, freq):
+            ax.axvline(3.6 * critical.speed, color="k", ls=":", lw=0.9)
+        damping.text(
+            3.6 * critical.speed, damping.get_ylim()[1], f" {3.6 * critical.speed:.1f} km/h", fontsize=8, va="top"
+        )
+        _mode_shape_panels(trans, rot, critical)
+    else:
+        trans.axis("off")
+        rot.axis("off")
+    handles, texts = locus.get_legend_handles_labels()
+    legend.axis("off")
+    legend.legend(
+        handles,
+        texts,
+        loc="center",
+        fontsize=8,
+        frameon=False,
+        title="tracked modes: dominant DOFs (frequency where least damped)",
+    )
+    fig.suptitle(f"Linear stability versus speed{sweep_note(sweep)}")
     return _save(fig, plt, path)
+
+
+def sweep_note(sweep) -> str:
+    """Title suffix with the sweep's note (e.g. where the equilibrium was lost), empty without one."""
+    note = getattr(sweep, "note", "")
+    return f" ({note})" if note else ""
+
+
+#: Tracked modes whose largest damped frequency stays below this [Hz] are real (non-oscillatory) modes.
+OSCILLATORY_HZ = 0.05
+#: The root locus is zoomed to the real parts of this many least-damped modes.
+ROOT_LOCUS_CORE = 4
+
+
+def least_damped_modes(sweep, max_modes: int = 12) -> list[int]:
+    """Tracked oscillatory modes (frequency above :data:`OSCILLATORY_HZ` somewhere), least damped first.
+
+    Ranked by their smallest damping ratio −Re s / |s| over the sweep; the
+    first ``max_modes``. When no mode oscillates, the real modes with the
+    largest real part.
+    """
+    n = sweep.tracks.shape[1]
+    tracks = [sweep.track(m) for m in range(n)]
+    osc = [m for m in range(n) if np.max(np.abs(tracks[m].imag)) / (2 * np.pi) > OSCILLATORY_HZ]
+    if osc:
+        zeta = {m: float(np.min(-tracks[m].real / np.maximum(np.abs(tracks[m]), 1e-300))) for m in osc}
+        return sorted(osc, key=lambda m: zeta[m])[:max_modes]
+    return sorted(range(n), key=lambda m: -float(np.max(tracks[m].real)))[:max_modes]
+
+
+def mode_labels(sweep, modes) -> list[str]:
+    """Unique legend labels: the dominant DOFs of each mode (:func:`railsim.stability.label_mode`) and its
+    frequency [Hz] and the speed [km/h] where it is least damped.
+
+    Near-degenerate pairs (e.g. the front and rear bogie versions of one
+    mode) get more digits of the frequency until the labels differ, then a
+    number.
+    """
+    from railsim.stability import label_mode
+
+    out: list[str] = []
+    for m in modes:
+        s = sweep.track(m)
+        i = int(np.argmin(-s.real / np.maximum(np.abs(s), 1e-300)))
+        text = label_mode(sweep.points[i], int(sweep.tracks[i, m]))
+        kind, sep, dofs = text.partition(": ")
+        dofs = dofs if sep else text
+        f, kmh = abs(s[i].imag) / (2 * np.pi), 3.6 * float(sweep.values[i])
+        for digits in (2, 3, 4):
+            label = f"{dofs} ({f:.{digits}f} Hz at {kmh:.0f} km/h)"
+            if label not in out:
+                break
+        base, k = label, 2
+        while label in out:
+            label, k = f"{base} #{k}", k + 1
+        out.append(label)
+    return out
+
+
+def distinct_colours(n: int) -> list:
+    """``n`` different colours: the ten strong ones of tab20 first, then its ten light ones, then evenly spaced
+    hues (all different; neighbours in the list are never two shades of one hue)."""
+    import matplotlib
+
+    if n <= 20:
+        tab = matplotlib.colormaps["tab20"]
+        return [tab(k) for k in (*range(0, 20, 2), *range(1, 20, 2))][:n]
+    return [matplotlib.colormaps["hsv"](k / n) for k in range(n)]
+
+
+def root_locus_limits(sweep, modes, core: int = ROOT_LOCUS_CORE) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Axis limits of the root locus: (Re s [1/s], Im s / 2π [Hz]).
+
+    The real axis spans the real parts over the sweep of the first ``core``
+    of ``modes`` (the least damped), [lo, hi] with hi ≥ 0, widened by its
+    width w = hi − lo to [lo − w, hi + w/4]; more damped parts of the other
+    modes run off the left edge. The imaginary axis spans 0 to 1.1 times the
+    largest frequency of ``modes``.
+    """
+    if not modes:
+        return (-1.0, 1.0), (0.0, 1.0)
+    re = np.concatenate([sweep.track(m).real for m in modes[:core]])
+    lo, hi = float(np.min(re)), max(float(np.max(re)), 0.0)
+    width = max(hi - lo, 1e-6 * max(abs(lo), 1.0), 1e-12)
+    f_top = max(float(np.max(np.abs(sweep.track(m).imag))) for m in modes) / (2 * np.pi)
+    return (lo - width, hi + 0.25 * width), (0.0, 1.1 * f_top if f_top > 0 else 1.0)
+
+
+def _damping_limits(sweep, modes) -> tuple[float, float]:
+    """Damping ratios of ``modes`` with a margin, 0 always in view."""
+    if not modes:
+        return -0.1, 1.0
+    z = np.concatenate([-(s := sweep.track(m)).real / np.maximum(np.abs(s), 1e-300) for m in modes])
+    lo, hi = min(float(np.min(z)), 0.0), max(float(np.max(z)), 0.0)
+    pad = 0.08 * max(hi - lo, 1e-3)
+    return lo - pad, hi + pad
+
+
+def critical_shape(point, k: int = 0) -> dict[str, complex]:
+    """Position DOFs of mode ``k`` of ``point`` in plot units, scaled so that the largest translation is 1 mm.
+
+    Translations (``y_*``, ``z_*``) in mm and rotations (``phi_*``, ``beta_*``,
+    ``psi_*``) in mrad, one complex amplitude each, all of one eigenvector
+    multiplied by one factor (so ratios between translations and rotations
+    are physical), phases relative to the largest translation. Velocities
+    and damper states are left out.
+    """
+    names = [n for n in point.states if _kind(n) is not None and not n.startswith(DAMPER_PREFIXES)]
+    v = np.asarray(point.vectors[:, k])
+    comp = np.array([v[point.states.index(n)] for n in names])
+    trans = np.array([_kind(n) == "m" for n in names])
+    pool = comp[trans] if trans.any() else comp
+    ref = pool[int(np.argmax(np.abs(pool)))]
+    if ref == 0:
+        return {n: 0j for n in names}
+    # ref -> 1 mm (or 1 mrad without translations); the same factor for every DOF
+    return {n: complex(c / ref) for n, c in zip(names, comp, strict=True)}
+
+
+def _mode_shape_panels(trans_ax, rot_ax, critical) -> None:
+    """Vector diagrams of the critical mode: translations [mm] and rotations [mrad], one scale."""
+    shape = critical_shape(critical.point, 0)
+    title = f"at {3.6 * critical.speed:.1f} km/h, {critical.frequency_hz:.2f} Hz"
+    for ax, kind, unit, letter in ((trans_ax, "m", "mm", "d"), (rot_ax, "rad", "mrad", "e")):
+        items = [(n, z) for n, z in shape.items() if _kind(n) == kind]
+        top = max((abs(z) for _, z in items), default=0.0)
+        lim = 1.2 * (top or 1.0)
+        for n, z in items:
+            if abs(z) < 0.02 * top:
+                continue
+            ax.annotate("", xy=(z.real, z.imag), xytext=(0, 0), arrowprops={"arrowstyle": "->", "lw": 0.8})
+            tip = z * (1 + 0.06 * lim / abs(z))
+            ax.text(tip.real, tip.imag, n, fontsize=7, ha="center", va="center")
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.axvline(0.0, color="0.6", lw=0.5)
+        ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel=f"Re [{unit}]", ylabel=f"Im [{unit}]")
+        what = "translations" if kind == "m" else "rotations"
+        ax.set_title(f"({letter}) critical mode, {what} {title}\n(largest translation 1 mm)", fontsize=9)
+        ax.grid(alpha=0.3)
 
 
 #: Panels of the bifurcation diagram (paper, Fig. 8): wheelsets, frames, car body.
@@ -229,7 +530,7 @@ def plot_bifurcation(curves, path: str | Path, *, equilibrium=None, marks=(), ti
             c = colours[k % len(colours)]
             for curve in curves:
                 v = 3.6 * np.asarray(curve["speed"])
-                a = 1e3 * np.asarray(curve["amplitudes"][dof])
+                a = _scaled(dof, curve["amplitudes"][dof])
                 st = np.asarray(curve["stable"], dtype=bool)
                 if curve.get("kind") == "simulation":
                     ax.plot(v, a, "o", ms=3.5, color=c, mfc="none")
@@ -250,7 +551,7 @@ def plot_bifurcation(curves, path: str | Path, *, equilibrium=None, marks=(), ti
         for speed, label in marks:
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
             ax.text(3.6 * speed, ax.get_ylim()[1] * 0.95, f" {label}", fontsize=7, va="top", color="0.3")
-        ax.set(xlabel="speed [km/h]", ylabel="lateral amplitude [mm]", title=panel)
+        ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{state_scale_and_unit(dofs[0])[1]}]", title=panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     axes[0].plot([], [], "k-", label="stable")
@@ -499,7 +800,8 @@ def plot_body_sections(
     Seven panels — the four wheelsets, the two frames and the car body —
     each the states sampled every ``period`` seconds
     (:meth:`railsim.simulate.SimulationResult.stroboscopic`), lateral
-    displacement y [mm] against lateral velocity ẏ [mm/s]. A quasi-periodic
+    displacement y [mm] against lateral velocity ẏ [mm/s] (the title says so
+    when there are fewer than :data:`MIN_MAP_POINTS`). A quasi-periodic
     response fills a closed curve, a periodic one (period a multiple of
     ``period``) gives isolated points.
 
@@ -523,20 +825,26 @@ def plot_body_sections(
     fig, axes = plt.subplots(2, 4, figsize=(16, 7.4))
     flat = axes.ravel()
     for ax, (name, body) in zip(flat, BODY_SECTIONS):
-        y = 1e3 * xs[:, result.state_names.index(name)]  # m -> mm
+        y = _scaled(name, xs[:, result.state_names.index(name)])
         vname = "d" + name
         if vname in result.state_names:
-            v = 1e3 * xs[:, result.state_names.index(vname)]  # m/s -> mm/s
+            v = _scaled(vname, xs[:, result.state_names.index(vname)])
         else:
-            v = 1e3 * np.interp(ts, result.t, np.gradient(result.dof(name), result.t))
+            v = _scaled(vname, np.interp(ts, result.t, np.gradient(result.dof(name), result.t)))
         ax.plot(y, v, ".", ms=3, color="k")
-        sub = name.split("_", 1)[1]
-        ax.set(xlabel=f"y_{sub} [mm]", ylabel=f"ẏ_{sub} [mm/s]", title=body)
+        ax.set(xlabel=state_label(name), ylabel=state_label(vname), title=body)
         ax.grid(alpha=0.3)
     for ax in flat[len(BODY_SECTIONS) :]:
         ax.axis("off")
-    fig.suptitle(title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s)")
+    fig.suptitle(
+        title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s){short_note(ts.size)}"
+    )
     return _save(fig, plt, path)
+
+
+def short_note(n: int, minimum: int = MIN_MAP_POINTS) -> str:
+    """Title suffix for a section or map of ``n`` points: empty from ``minimum`` points on."""
+    return f" — fewer than {minimum} points: simulate longer" if n < minimum else ""
 
 
 def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: str = "", reference=None) -> Path:
@@ -597,12 +905,15 @@ def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, marks=(), tit
             j = LATERAL.index(dof)
             for v, s in zip(speeds, strobes):
                 s = np.asarray(s)
-                ax.plot(np.full(s.shape[0], 3.6 * v), 1e3 * s[:, j], ".", ms=2.5, color=colours[k % len(colours)])
+                ax.plot(
+                    np.full(s.shape[0], 3.6 * v), _scaled(dof, s[:, j]), ".", ms=2.5, color=colours[k % len(colours)]
+                )
             ax.plot([], [], ".", color=colours[k % len(colours)], label=dof)
         for speed, label in marks:
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
             ax.text(3.6 * speed, ax.get_ylim()[1], f" {label}", fontsize=7, va="top", color="0.3")
-        ax.set(xlabel="speed [km/h]", ylabel="lateral displacement at t = k/f_a [mm]", title=panel)
+        unit = state_scale_and_unit(dofs[0])[1]
+        ax.set(xlabel="speed [km/h]", ylabel=f"lateral displacement at t = k/f_a [{unit}]", title=panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title or "Stroboscopic samples versus speed")

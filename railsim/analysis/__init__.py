@@ -21,7 +21,7 @@ from railsim.analysis.periodic import (
     estimate_period,
     find_periodic_orbit,
 )
-from railsim.analysis.signals import crossing_frequency, harmonics, spectrum
+from railsim.analysis.signals import crossing_frequency, dominant_frequency, harmonics, spectrum
 from railsim.analysis.timeseries_lyapunov import (
     SeriesLyapunov,
     convergence,
@@ -68,6 +68,7 @@ __all__ = [
     "compare_forms",
     "continue_periodic_orbits",
     "crossing_frequency",
+    "dominant_frequency",
     "estimate_period",
     "find_periodic_orbit",
     "format_comparison",

@@ -109,3 +109,68 @@ def crossing_frequency(t: np.ndarray, signal: np.ndarray) -> float:
         return float("nan")
     tc = t[k] - y[k] * (t[k + 1] - t[k]) / (y[k + 1] - y[k])
     return float((k.size - 1) / (tc[-1] - tc[0]))
+
+
+def dominant_frequency(
+    t: np.ndarray, signal: np.ndarray, *, f_min: float | None = None, f_max: float | None = None
+) -> float:
+    """Frequency of the largest peak of the Hann-windowed spectrum, refined between FFT bins [Hz].
+
+    The largest bin of :func:`spectrum` (mean removed, Hann window) in
+    [``f_min``, ``f_max``] (the DC bin excluded) is refined by maximising the
+    amplitude of the Hann-weighted discrete-time Fourier transform,
+    ``|Σ_i (x_i − x̄) w_i e^{−2πi f t_i}|``, over f within ±1 bin of it
+    (bounded Brent search to 1e-6 of a bin; the Hann main lobe spans ±2 bins,
+    so the amplitude is unimodal there). For a clean sinusoid the result is
+    exact up to the leakage of its negative-frequency image, which falls as
+    the cube of the distance in bins: about 1e-6 Hz for 20.8 Hz on a 5 s
+    record, against 1/(2T) = 0.1 Hz for the nearest bin. Peaks within about
+    two bins of DC or of ``f_min``/``f_max`` are biased (the search is kept
+    inside the band).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Uniform sample times [s], at least 4.
+    signal : numpy.ndarray
+        Samples (any unit), same length as ``t``.
+    f_min, f_max : float, optional
+        Band searched [Hz]; default from the first bin above DC to Nyquist.
+
+    Returns
+    -------
+    float
+        The frequency [Hz]; NaN when the band holds no bin or the signal is
+        constant (no peak).
+
+    Raises
+    ------
+    ValueError
+        If the samples are not uniform, the arrays differ in shape, or
+        ``f_min`` > ``f_max``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    freqs, amp = spectrum(t, signal)
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(signal, dtype=float)
+    df = freqs[1] - freqs[0]
+    lo = freqs[1] if f_min is None else max(float(f_min), 0.0)
+    hi = freqs[-1] if f_max is None else min(float(f_max), freqs[-1])
+    if f_min is not None and f_max is not None and f_min > f_max:
+        raise ValueError(f"dominant_frequency: f_min = {f_min:g} Hz is above f_max = {f_max:g} Hz")
+    band = np.nonzero((freqs >= lo - 1e-9 * df) & (freqs <= hi + 1e-9 * df))[0]
+    band = band[band > 0]
+    if band.size == 0 or not np.max(amp[band]) > 0:
+        return float("nan")
+    k = int(band[np.argmax(amp[band])])
+
+    def minus_amplitude(f: float) -> float:
+        return -float(np.abs(hann_coefficients(t, y, f)))
+
+    a, b = max(freqs[k] - df, lo), min(freqs[k] + df, hi)
+    if not b > a:
+        return float(freqs[k])
+    res = minimize_scalar(minus_amplitude, bounds=(a, b), method="bounded", options={"xatol": 1e-6 * df})
+    f = float(res.x)
+    return f if minus_amplitude(f) <= minus_amplitude(float(freqs[k])) else float(freqs[k])
