@@ -720,42 +720,58 @@ def nonlinear_critical_speed(
     start: float = 550 / 3.6,
     lowest: float = 150 / 3.6,
     step: float = 25 / 3.6,
-    highest: float = 1500 / 3.6,
+    highest: float | None = None,
     linear: bool = True,
     progress: bool = False,
 ) -> NonlinearCriticalSpeed:
     """Nonlinear critical speed of the vehicle by ``method`` (``path``, ``ramp``, ``shooting`` or ``all``).
 
-    The hunting cycles are looked for at ``start`` from the standard
-    disturbances (a bogie-wide one and 3 mm on wheelset 1); when none
-    exists there, at speeds ``step`` apart upwards (to the linear critical
-    speed, or ``highest``).  Every distinct cycle found is followed down to
-    its fold (path following steps ``step`` apart down to ``lowest``, then
-    bisection to 0.5 km/h); the lowest fold is the critical speed.
+    Speeds in m/s.  The hunting cycles are looked for at ``start`` from the
+    standard disturbances (a bogie-wide one and 3 mm on wheelset 1); when
+    none exists there, at speeds above it, the steps doubling (``step``,
+    2 ``step``, 4 ``step``, ...) up to the linear critical speed (plus two
+    steps; above it the equilibrium is unstable) or ``highest`` (default
+    :data:`railsim.parameters.MAX_SPEED`, 2000 km/h), the last tried
+    exactly; a note says when none was found up to there.  Every distinct
+    cycle found is followed down to its fold (path following steps
+    ``step`` apart down to ``lowest``, then bisection to 0.5 km/h); the
+    lowest fold is the critical speed.
     """
     from railsim.equilibrium import EquilibriumError
-    from railsim.stability import linear_critical_speed
+    from railsim.parameters import MAX_SPEED
+    from railsim.stability import NoCrossingError, linear_critical_speed
 
     if method not in (*METHODS, "all"):
         raise ValueError(f"method must be one of {', '.join(METHODS)} or all, got {method!r}")
+    highest = MAX_SPEED if highest is None else highest
     notes: list[str] = []
     v_lin = None
     if linear:
         try:
-            v_lin = linear_critical_speed(model, 3.6 * lowest, 3.6 * highest).speed
-        except ValueError:
-            notes.append(f"the equilibrium is linearly stable from {3.6 * lowest:.0f} to {3.6 * highest:.0f} km/h")
+            v_lin = linear_critical_speed(model, v_min=lowest, v_max=min(800 / 3.6, highest), v_limit=highest).speed
+        except NoCrossingError as exc:
+            if exc.lost_at is not None:
+                notes.append(
+                    f"the equilibrium is linearly stable from {3.6 * exc.lo:.0f} to {3.6 * exc.hi:.0f} km/h and "
+                    f"is lost at {3.6 * exc.lost_at:.0f} km/h"
+                )
+            else:
+                notes.append(f"the equilibrium is linearly stable from {3.6 * lowest:.0f} to {3.6 * exc.hi:.0f} km/h")
         except EquilibriumError as exc:
+            notes.append(f"linear critical speed: {exc}")
+        except ValueError as exc:
             notes.append(f"linear critical speed: {exc}")
     top = highest if v_lin is None else min(highest, v_lin + 2 * step)
     v = start
+    up = step
     branches: list[HuntingBranch] = []
     while True:
         _log(progress, f"looking for hunting cycles at {3.6 * v:.1f} km/h")
         branches = hunting_branches(model, v, progress=progress)
-        if branches or v + step > top:
+        if branches or v >= top:
             break
-        v += step
+        v = min(v + up, top)
+        up *= 2
     if not branches:
         notes.append(
             f"no hunting cycle from the standard disturbances between {3.6 * start:.0f} and {3.6 * v:.0f} km/h"
@@ -781,6 +797,10 @@ def nonlinear_critical_speed(
                     results[m] = shooting(model, x, v, lowest, period=1.0 / branch.cycle.frequency, progress=progress)
             except Exception as exc:  # noqa: BLE001 - one method failing must not lose the others
                 notes.append(f"{branch.name}, {m}: {type(exc).__name__}: {exc}")
+                continue
+            if results[m].speed is None:  # a clear "none in the range", not an edge value
+                what = "the cycle persists" if m == "path" else "no fold (or collapse) found"
+                notes.append(f"{branch.name}, {m}: {what} from {3.6 * v:.0f} down to {3.6 * lowest:.0f} km/h")
         out.append((branch, results))
         sim, orb = results.get("path"), results.get("shooting")
         if sim and orb and sim.speed and orb.speed and orb.speed > 1.01 * sim.speed:

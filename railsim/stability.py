@@ -17,7 +17,10 @@ eigenvalues (expand det(sI - J) along that column).
 
 Functions: :func:`eigen_analysis` (one point), :func:`eigen_sweep` (a sweep
 with mode tracking), :func:`critical_value` (bracketing and Brent's method on
-the largest real part) and, for the vehicle, :func:`linear_critical_speed`.
+the largest real part, extending its range on request) and, for the vehicle,
+:func:`linear_critical_speed`.  Speeds are SI (m/s) in and out; km/h belong
+to the command line.  A search that finds no crossing raises
+:class:`NoCrossingError` with the range it covered, never an edge value.
 """
 
 from __future__ import annotations
@@ -169,6 +172,12 @@ class EigenSweep:
         the first value.
     labels : list of str
         A description of each tracked mode.
+    note : str
+        Why the sweep stopped early ("" when it did not).
+    stopped_at : float or None
+        The parameter value at which the sweep stopped (no equilibrium), or None.
+    stop_reason : str
+        The equilibrium's failure there.
     """
 
     param: str
@@ -177,6 +186,8 @@ class EigenSweep:
     tracks: np.ndarray
     labels: list[str] = field(default_factory=list)
     note: str = ""
+    stopped_at: float | None = None
+    stop_reason: str = ""
 
     def track(self, m: int) -> np.ndarray:
         """Eigenvalue of tracked mode m along the sweep."""
@@ -243,7 +254,7 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
     lin = _Linearisation(model, param, x_eq, equilibrium)
     saved = model.params[param]
     points: list[EigenPoint] = []
-    note = ""
+    note, stopped_at, reason = "", None, ""
     try:
         for v in values:
             try:
@@ -251,6 +262,7 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
             except EquilibriumError as exc:
                 if not points:
                     raise
+                stopped_at, reason = float(v), str(exc)
                 note = f"sweep stopped at {param} = {v:g}: {exc}"
                 break
     finally:
@@ -268,7 +280,47 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
         rows, cols = linear_sum_assignment(cost)
         tracks[i, rows] = cols
     labels = [label_mode(points[0], int(tracks[0, m])) for m in range(n_modes)]
-    return EigenSweep(param, values, points, tracks, labels, note)
+    return EigenSweep(param, values, points, tracks, labels, note, stopped_at, reason)
+
+
+class NoCrossingError(ValueError):
+    """No crossing of the imaginary axis was found: the searched range, and why the search ended.
+
+    Attributes
+    ----------
+    param : str
+        The parameter searched.
+    lo, hi : float
+        The range searched (in the parameter's units): stable over it.
+    max_real : float
+        The largest real part met over the range [1/s].
+    limit : float or None
+        The upper limit of an extending search (None: the range was fixed).
+    lost_at : float or None
+        Where the equilibrium was lost, which ended the search (None: it was not).
+    cause : str
+        The equilibrium's failure there.
+    """
+
+    def __init__(
+        self,
+        param: str,
+        lo: float,
+        hi: float,
+        max_real: float,
+        *,
+        limit: float | None = None,
+        lost_at: float | None = None,
+        cause: str = "",
+    ) -> None:
+        self.param, self.lo, self.hi, self.max_real = param, lo, hi, max_real
+        self.limit, self.lost_at, self.cause = limit, lost_at, cause
+        text = f"critical_value: stable over {param} in [{lo:g}, {hi:g}] (max Re = {max_real:.3g} at most)"
+        if lost_at is not None:
+            text += f"; no equilibrium at {param} = {lost_at:g}: {cause}"
+        elif limit is not None:
+            text += f"; searched up to the limit {limit:g}"
+        super().__init__(text)
 
 
 def critical_value(
@@ -281,6 +333,7 @@ def critical_value(
     n: int = 25,
     xtol: float = 1e-9,
     equilibrium: bool | None = None,
+    extend_to: float | None = None,
 ) -> float:
     """Parameter value in [lo, hi] where the largest real part of the non-neutral eigenvalues crosses zero.
 
@@ -295,39 +348,72 @@ def critical_value(
     x_eq : array_like, optional
         Fixed state to linearise about (default: vehicle equilibrium, or zeros).
     n : int
-        Points of the bracketing scan.
+        Points of the bracketing scan over [lo, hi].
     xtol : float
         Absolute tolerance of Brent's method (in the parameter's units).
     equilibrium : bool, optional
         Force or skip the per-value equilibrium.
+    extend_to : float, optional
+        When [lo, hi] holds no crossing, extend the search above ``hi``
+        with the same grid spacing, each extension doubling the range
+        searched so far (``hi -> 2 hi - lo``), up to ``extend_to``.  When
+        the equilibrium is lost during an extension the search ends there
+        (:class:`NoCrossingError` says so).
 
     Returns
     -------
     float
-        The lowest value in [lo, hi] at which the largest real part turns
-        from negative to non-negative.
+        The lowest value at or above ``lo`` at which the largest real part
+        turns from negative to non-negative.
 
     Raises
     ------
     ValueError
-        When no crossing is found in [lo, hi].
+        When the model is already unstable at ``lo``.
+    NoCrossingError
+        (a ``ValueError``) when no crossing is found in [lo, hi] or, with
+        ``extend_to``, in [lo, extend_to]; it carries the range searched.
     """
     if not hi > lo:
         raise ValueError(f"critical_value: need hi > lo, got [{lo}, {hi}]")
+    if n < 2:
+        raise ValueError(f"critical_value: need n >= 2 scan points, got {n}")
+    from railsim.equilibrium import EquilibriumError
+
+    top = hi if extend_to is None else max(hi, float(extend_to))
     lin = _Linearisation(model, param, x_eq, equilibrium)
     saved = model.params[param]
+    h = (hi - lo) / (n - 1)
     try:
-        grid = np.linspace(lo, hi, n)
-        real = []
-        for v in grid:
-            real.append(lin.at(v).eigenvalues.real.max())
-            if len(real) > 1 and real[-2] < 0 <= real[-1]:
-                a, b = grid[len(real) - 2], grid[len(real) - 1]
-                f = lambda p: lin.at(p).eigenvalues.real.max()  # noqa: E731
-                return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
-        if real[0] >= 0:
-            raise ValueError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
-        raise ValueError(f"critical_value: stable over [{lo:g}, {hi:g}] (max Re = {max(real):.3g} at most)")
+        grid = list(np.linspace(lo, hi, n))
+        real: list[float] = []
+        done: list[float] = []
+        end = hi
+        while True:
+            for v in grid:
+                try:
+                    r = lin.at(v).eigenvalues.real.max()
+                except EquilibriumError as exc:
+                    if v <= hi or not done:
+                        raise
+                    raise NoCrossingError(
+                        param, lo, done[-1], max(real), limit=extend_to, lost_at=float(v), cause=str(exc)
+                    ) from None
+                real.append(r)
+                done.append(v)
+                if len(real) > 1 and real[-2] < 0 <= real[-1]:
+                    a, b = done[-2], done[-1]
+                    f = lambda p: lin.at(p).eigenvalues.real.max()  # noqa: E731
+                    return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+                if real[0] >= 0:
+                    raise ValueError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
+            if end >= top:
+                break
+            new_end = min(2 * end - lo, top)
+            k = max(1, int(np.ceil((new_end - end) / h - 1e-9)))
+            grid = list(np.linspace(end, new_end, k + 1)[1:])
+            end = new_end
+        raise NoCrossingError(param, lo, end, max(real), limit=extend_to)
     finally:
         model.params[param] = saved
 
@@ -357,12 +443,48 @@ def critical_mode(model, speed: float, above: float) -> CriticalSpeed:
 
 
 def linear_critical_speed(
-    model, lo_kmh: float = 100.0, hi_kmh: float = 800.0, *, tol_kmh: float = 0.05, n: int = 36
+    model,
+    *,
+    v_min: float = 100.0 / 3.6,
+    v_max: float = 800.0 / 3.6,
+    v_limit: float | None = None,
+    tol: float = 0.05 / 3.6,
+    n: int = 36,
 ) -> CriticalSpeed:
-    """Linear critical speed of the vehicle about its equilibrium (Brent to ``tol_kmh``).
+    """Linear critical speed of the vehicle about its equilibrium (Brent to ``tol``), speeds in m/s.
 
-    The reported mode, frequency and shape are those of the least-damped
-    eigenvalue just above the crossing (by 2 ``tol_kmh``).
+    Parameters
+    ----------
+    model : VehicleModel
+        The vehicle; ``V`` is varied and restored.
+    v_min, v_max : float
+        The first range scanned [m/s] (default 100 to 800 km/h, ``n`` points).
+    v_limit : float, optional
+        When [v_min, v_max] holds no crossing the range extends itself
+        (doubling, same spacing) up to this speed [m/s]; default
+        :data:`railsim.parameters.MAX_SPEED` (2000 km/h, the contact
+        model's range).  Pass ``v_limit=v_max`` to search only the first range.
+    tol : float
+        Width of the final bracket [m/s] (default 0.05 km/h).
+    n : int
+        Points of the first scan.
+
+    Returns
+    -------
+    CriticalSpeed
+        ``speed`` in m/s; the reported mode, frequency and shape are those
+        of the least-damped eigenvalue just above the crossing (by 2 ``tol``).
+
+    Raises
+    ------
+    NoCrossingError
+        A ``ValueError``: the vehicle is stable from ``v_min`` up to the
+        limit (or up to a speed where the equilibrium is lost); ``hi`` says how far.
+    ValueError
+        Already unstable at ``v_min``.
     """
-    v = critical_value(model, "V", lo_kmh / 3.6, hi_kmh / 3.6, n=n, xtol=tol_kmh / 3.6)
-    return critical_mode(model, v, 2 * tol_kmh / 3.6)
+    from railsim.parameters import MAX_SPEED
+
+    limit = MAX_SPEED if v_limit is None else v_limit
+    v = critical_value(model, "V", v_min, v_max, n=n, xtol=tol, extend_to=limit)
+    return critical_mode(model, v, 2 * tol)

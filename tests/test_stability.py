@@ -15,7 +15,7 @@ from conftest import REPO, SPECS
 import modelgen
 import railsim
 from railsim.contact.tables import conical_table
-from railsim.stability import critical_value, eigen_analysis, eigen_sweep, linear_critical_speed
+from railsim.stability import NoCrossingError, critical_value, eigen_analysis, eigen_sweep, linear_critical_speed
 from railsim.vehicle import VehicleModel, vehicle_extension
 
 RAILSIM = str(Path(sys.executable).parent / "railsim")
@@ -88,10 +88,27 @@ def test_critical_value_finds_a_known_hopf_point(build_cache):
     np.testing.assert_allclose(sweep.track(0).imag, 2.0, atol=1e-12)  # tracked, frequency omega
 
 
+def test_critical_value_extends_by_doubling(build_cache):
+    mu0 = 0.3
+    hopf = modelgen.build_ode(
+        "hopf_normal_form",
+        ["x", "y"],
+        ["(mu - mu0)*x - omega*y + x*(x^2 + y^2)", "omega*x + (mu - mu0)*y + y*(x^2 + y^2)"],
+        {"mu": 0.0, "mu0": mu0, "omega": 2.0},
+    )
+    x0 = np.zeros(2)
+    with pytest.raises(NoCrossingError):
+        critical_value(hopf, "mu", -1.0, -0.5, x_eq=x0)
+    assert critical_value(hopf, "mu", -1.0, -0.5, x_eq=x0, extend_to=5.0, xtol=1e-12) == pytest.approx(mu0, abs=1e-9)
+    with pytest.raises(NoCrossingError) as err:
+        critical_value(hopf, "mu", -1.0, -0.8, x_eq=x0, extend_to=0.0)
+    assert err.value.hi == pytest.approx(0.0)  # searched to the limit, exactly
+
+
 @pytest.fixture(scope="module")
 def vehicle_critical():
     model = railsim.load_vehicle(aero="none")
-    return model, linear_critical_speed(model, 300.0, 1500.0)
+    return model, linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
 
 
 def test_vehicle_mode_crosses_at_the_reported_critical_speed(vehicle_critical):
@@ -126,7 +143,7 @@ def test_steady_crosswind_shifts_the_equilibrium_and_lowers_the_critical_speed(v
     critical speed falls from the centred value to the speed at which a wheelset's shift reaches the jump."""
     _, centred = vehicle_critical
     model = railsim.load_vehicle(aero="steady")
-    crit = linear_critical_speed(model, 300.0, 1500.0)
+    crit = linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
     assert crit.speed < 0.6 * centred.speed  # sign and size: reported in the closing note
     x = crit.point.x_eq
     assert x[model.state_index("y_c")] > 0.005  # the car body leans with the wind (> 5 mm)
@@ -140,7 +157,7 @@ def test_parameter_changes_move_the_critical_speed_without_recompiling(vehicle_c
     fingerprint = model.fingerprint
     model.params["K_px"] = 0.5 * 1.068e7  # softer primary longitudinal stiffness (paper, Table 4)
     try:
-        softer = linear_critical_speed(model, 300.0, 1500.0)
+        softer = linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
     finally:
         model.params["K_px"] = 1.068e7
     assert abs(softer.speed - base.speed) > 5 / 3.6

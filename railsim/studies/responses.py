@@ -7,7 +7,8 @@ compiled vehicle is never pickled: every worker process builds or loads it
 from its own cache (``load_vehicle``) once per (aero, contact) and resets its
 parameters to the defaults before each case.
 
-Responses (all in km/h) and their ``[study.options]``:
+Responses and their ``[study.options]`` (speeds in km/h, the study file's and the
+record's unit; :func:`response` itself returns m/s, as the Python API does):
 
 ``unsteady_critical_speed``
     :func:`railsim.unsteady.unsteady_critical_speed` (``start_kmh`` 550,
@@ -17,7 +18,8 @@ Responses (all in km/h) and their ``[study.options]``:
     (``start_kmh``, ``min_kmh``, ``step_kmh``).
 ``linear_critical_speed``
     :func:`railsim.stability.linear_critical_speed` (``min_kmh`` 100,
-    ``max_kmh`` 800).
+    ``max_kmh`` 800: the first range scanned, extended up to ``limit_kmh``,
+    default 2000 km/h, when it holds no crossing).
 """
 
 from __future__ import annotations
@@ -31,12 +33,17 @@ import traceback
 _MODELS: dict = {}
 
 
-def _vehicle(aero: str, contact: str | None):
+def _vehicle(aero: str, contact: str | None, track: dict | None = None, spec: str | None = None):
     import railsim
 
-    key = (aero, contact)
+    key = (aero, contact, None if track is None else tuple(sorted(track.items())), spec)
     if key not in _MODELS:
-        model = railsim.load_vehicle(aero=aero, contact=contact)
+        t = None
+        if track is not None:
+            from railsim.contact.geometry import Track
+
+            t = Track(**track)
+        model = railsim.load_vehicle(aero=aero, contact=contact, track=t, **({"spec": spec} if spec else {}))
         _MODELS[key] = (model, dict(model.params.items()))
     model, defaults = _MODELS[key]
     for name, value in defaults.items():
@@ -62,12 +69,20 @@ def versions() -> dict[str, str]:
 
 
 def response(model, name: str, options: dict) -> tuple[float | None, dict]:
-    """The response ``name`` of ``model`` [km/h] and details (bracket, notes)."""
+    """The response ``name`` of ``model`` [m/s] and details (bracket [m/s], notes).
+
+    ``options`` are the study file's ``[study.options]`` (speeds in km/h).
+    """
     if name == "linear_critical_speed":
         from railsim.stability import linear_critical_speed
 
-        c = linear_critical_speed(model, options.get("min_kmh", 100.0), options.get("max_kmh", 800.0))
-        return 3.6 * c.speed, {"frequency_hz": float(c.frequency_hz), "mode": c.mode}
+        c = linear_critical_speed(
+            model,
+            v_min=options.get("min_kmh", 100.0) / 3.6,
+            v_max=options.get("max_kmh", 800.0) / 3.6,
+            v_limit=options.get("limit_kmh", 2000.0) / 3.6,
+        )
+        return c.speed, {"frequency_hz": float(c.frequency_hz), "mode": c.mode}
     start = options.get("start_kmh", 550.0) / 3.6
     lowest = options.get("min_kmh", 150.0) / 3.6
     step = options.get("step_kmh", 25.0) / 3.6
@@ -75,7 +90,7 @@ def response(model, name: str, options: dict) -> tuple[float | None, dict]:
         from railsim.critical import nonlinear_critical_speed
 
         r = nonlinear_critical_speed(model, method="path", start=start, lowest=lowest, step=step, linear=False)
-        return (None if r.speed is None else 3.6 * r.speed), {"notes": r.notes}
+        return r.speed, {"notes": r.notes}
     if name == "unsteady_critical_speed":
         from railsim.unsteady import unsteady_critical_speed
 
@@ -83,12 +98,21 @@ def response(model, name: str, options: dict) -> tuple[float | None, dict]:
             model, start=start, lowest=lowest, step=step, steady=False, dt=options.get("dt", 1e-4)
         )
         details = {
-            "bracket_kmh": None if r.bracket is None else [3.6 * v for v in r.bracket],
+            "bracket": None if r.bracket is None else list(r.bracket),
             "frequency_hz": r.frequency if r.speed is not None else None,
             "notes": r.notes,
         }
-        return (None if r.speed is None else 3.6 * r.speed), details
+        return r.speed, details
     raise ValueError(f"unknown response {name!r}")
+
+
+def _record_details(details: dict) -> dict:
+    """Details in the record's units: a bracket in km/h (``bracket_kmh``)."""
+    out = dict(details)
+    if "bracket" in out:
+        b = out.pop("bracket")
+        out["bracket_kmh"] = None if b is None else [3.6 * v for v in b]
+    return out
 
 
 def run_case(study: dict, case: dict) -> dict:
@@ -108,11 +132,13 @@ def run_case(study: dict, case: dict) -> dict:
     }
     try:
         record["versions"] = versions()
-        model = _vehicle(study["aero"], study["contact"])
+        model = _vehicle(study["aero"], study["contact"], study.get("track"), study.get("vehicle_spec"))
         record["model_hash"] = getattr(model, "fingerprint", None)
         for name, value in {**study["parameters"], **case["params"]}.items():
             model.params[name] = value
-        value, details = response(model, study["response"], study["options"])
+        speed, details = response(model, study["response"], study["options"])
+        value = None if speed is None else 3.6 * speed  # the record's unit: km/h
+        details = _record_details(details)
         record["details"] = details
         if value is None:
             record["status"], record["error"] = (

@@ -69,10 +69,16 @@ class StudySpec:
     parameters: dict[str, float] = field(default_factory=dict)
     options: dict[str, float] = field(default_factory=dict)
     source: str = ""
+    track: dict[str, float] | None = None  # inclination [-], gauge and flange_back_spacing [m]; None: the default
+    vehicle_spec: str | None = None  # a modelgen spec to build instead of the paper's vehicle
 
     def as_dict(self) -> dict:
-        """The study's content (what the fingerprint covers; ``source`` and ``name`` excluded)."""
-        return {
+        """The study's content (what the fingerprint covers; ``source`` and ``name`` excluded).
+
+        ``track`` and ``vehicle_spec`` appear only when set, so that the
+        fingerprint of a study without them is unchanged.
+        """
+        out = {
             "design": self.design,
             "response": self.response,
             "aero": self.aero,
@@ -81,6 +87,11 @@ class StudySpec:
             "options": dict(sorted(self.options.items())),
             "factors": [{"param": f.param, "levels": list(f.levels)} for f in self.factors],
         }
+        if self.track is not None:
+            out["track"] = dict(sorted(self.track.items()))
+        if self.vehicle_spec is not None:
+            out["vehicle_spec"] = self.vehicle_spec
+        return out
 
     @property
     def fingerprint(self) -> str:
