@@ -69,6 +69,18 @@ t2 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "calls": t2 - t1, "up_to_date": report.up_to_date}))
 """
 
+FRESH_EDITED_SPEC = """
+import json, sys, time
+t0 = time.perf_counter()
+from modelgen.vehicle import runtime_values
+from railsim.vehicle import VehicleModel, vehicle_extension
+t1 = time.perf_counter()
+model = VehicleModel(vehicle_extension(sys.argv[1]), runtime_values(sys.argv[1]))
+t2 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "calls": t2 - t1, "K_px": model.params["K_px"],
+                  "sympy": "sympy" in sys.modules}))
+"""
+
 FRESH_LORENZ = """
 import json, sys, time
 t0 = time.perf_counter()
@@ -578,6 +590,7 @@ def bench_vehicle_codegen(
         )
         rows.append(Row("Vehicle unchanged rerun, same process", None, "s", target="≤ 2 s", note=note))
         rows.append(Row("Vehicle unchanged rerun, fresh process", None, "s", target="≤ 2 s", note=note))
+        rows.append(Row("Numbers-only spec edit, fresh process", None, "s", target="< 1 s", note=note))
         return
     from modelgen.vehicle import DEFAULT_SPEC, compile_generated, generate
 
@@ -650,6 +663,27 @@ def bench_vehicle_codegen(
                 fresh["calls"] <= 2,
                 f"the two calls incl. SymPy import and .so load; import modelgen.vehicle "
                 f"{fresh['import']:.2f} s; whole process {fresh['wall']:.2f} s",
+            )
+        )
+
+        log("numbers-only spec edit (K_px doubled) loaded in a fresh interpreter: the compiled module is reused")
+        edited = Path(tmp) / "edited.toml"
+        edited.write_text(DEFAULT_SPEC.read_text().replace("K_px = { value = 1.068e7", "K_px = { value = 2.136e7", 1))
+        fresh = fresh_process(FRESH_EDITED_SPEC, [str(edited)], cache)
+        if fresh["K_px"] != 2.136e7:
+            raise RuntimeError("the edited spec's K_px did not reach the model")
+        rows.append(
+            Row(
+                "Numbers-only spec edit, fresh process",
+                fresh["calls"],
+                "s",
+                cold,
+                "cold regeneration",
+                cold / fresh["calls"],
+                "< 1 s",
+                fresh["calls"] < 1,
+                f"load_vehicle(spec=...) without the contact table: structure key, cache hit, values from the spec "
+                f"({'SymPy imported' if fresh['sympy'] else 'no SymPy'}); imports {fresh['import']:.2f} s",
             )
         )
 
@@ -745,7 +779,7 @@ def bench_stability(rows: list[Row]) -> None:
 
     model = railsim.load_vehicle(aero="none")
     t0 = time.perf_counter()
-    crit = linear_critical_speed(model, 300.0, 1500.0)
+    crit = linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
     elapsed = time.perf_counter() - t0
     t1 = time.perf_counter()
     eigen_analysis(model, crit.point.x_eq)

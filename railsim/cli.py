@@ -33,39 +33,107 @@ from railsim.output_paths import PLOT_SUFFIXES, check_output_dir, check_output_f
 __all__ = ["UsageError", "main", "parse_param_overrides", "print_json"]
 
 EPILOG = (
+    "Parameters: --param NAME=VALUE (repeatable) and --params FILE.toml take SI values of the parameters "
+    "listed by `railsim info` (e.g. K_px in N/m, V in m/s). A --params file holds NAME = VALUE lines "
+    "(TOML: '# comment' lines, numbers such as 1.068e7), at the top level or under one [parameters] table, "
+    "e.g. 'K_px = 1.068e7'. A name may be given once only: twice in --param, in two --params files, in "
+    "--params and --param, or as --param V beside a command's own speed option (--speed, --speeds, "
+    "--start-kmh) is an error naming both. "
+    "Contact: --contact WHEEL/RAIL (names S1002, 60E1, UIC60, conical:<lambda>, flanged-cone:<lambda>, or "
+    "profile files), WHEEL::RAIL or WHEEL,RAIL for any file paths, or --wheel FILE|NAME --rail FILE|NAME; "
+    "a rail file already inclined in its own coordinates (declared by a '# cant 1/40' line or measured from "
+    "its head) is not canted again. "
     "Exit status: 0 success, 2 usage error, 3 bad input (file, spec, profile, parameter), "
     "4 numerical failure (no equilibrium, blow-up, flange), 5 build failure, 130 interrupted. "
     "--debug prints the traceback of a failure."
 )
 
+#: Where a parameter value came from, e.g. ``--param V=150`` or ``--params over.toml``.
+ParamSources = dict[str, tuple[float, str]]
 
-def parse_param_overrides(pairs: list[str] | None, files: list[str] | None) -> dict[str, float]:
-    """Parameter overrides from ``--params`` files, then ``--param NAME=VALUE`` pairs."""
-    out: dict[str, float] = {}
+
+def _params_file(f: str) -> dict:
+    """The NAME = VALUE table of a ``--params`` file (top level, or its one ``[parameters]`` table)."""
+    try:
+        data = tomllib.loads(Path(f).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"--params {f}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"--params {f}: not a UTF-8 text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"--params {f}: not valid TOML ({exc})") from None
+    if isinstance(data.get("parameters"), dict):
+        others = sorted(k for k in data if k != "parameters")
+        if others:
+            raise InputError(
+                f"--params {f}: {', '.join(others)} beside the [parameters] table: put every NAME = VALUE line"
+                " in [parameters] (or none at all)"
+            )
+        data = data["parameters"]
+    return data
+
+
+def parse_param_sources(pairs: list[str] | None, files: list[str] | None) -> ParamSources:
+    """Parameter overrides with their sources, from ``--params`` files and ``--param NAME=VALUE`` pairs.
+
+    Parameters
+    ----------
+    pairs : list of str
+        ``--param`` values, ``NAME=VALUE`` (SI units).
+    files : list of str
+        ``--params`` files: TOML with ``NAME = VALUE`` lines, at the top level
+        or in one ``[parameters]`` table.
+
+    Returns
+    -------
+    dict
+        NAME -> (value, source), the source as the user wrote it
+        (``--param V=150`` or ``--params over.toml``).
+
+    Raises
+    ------
+    UsageError
+        A malformed ``--param``, or a name given twice (twice in ``--param``,
+        in two files, or in a file and in ``--param``): the message names both.
+    InputError
+        An unreadable or malformed ``--params`` file, or a value that is not a number.
+    """
+    out: ParamSources = {}
+
+    def put(name: str, value: float, source: str) -> None:
+        if name in out:
+            raise UsageError(
+                f"parameter {name} is given twice, by {out[name][1]} and by {source}: give each parameter once"
+            )
+        out[name] = (value, source)
+
     for f in files or []:
-        try:
-            data = tomllib.loads(Path(f).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise InputError(f"--params {f}: cannot read ({exc.strerror})") from None
-        except UnicodeDecodeError:
-            raise InputError(f"--params {f}: not a UTF-8 text file") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"--params {f}: not valid TOML ({exc})") from None
-        for k, v in data.items():
+        for k, v in _params_file(f).items():
             if isinstance(v, bool) or not isinstance(v, int | float):
+                kind = "a table" if isinstance(v, dict) else type(v).__name__
                 raise InputError(
-                    f"--params {f}: parameter {k!r} must be a number (the file holds NAME = VALUE lines, SI units)"
+                    f"--params {f}: parameter {k!r} must be a number, got {kind} (the file holds NAME = VALUE lines,"
+                    " SI units, at the top level or under one [parameters] table)"
                 )
-            out[k] = float(v)
+            put(k, float(v), f"--params {f}")
     for pair in pairs or []:
         name, sep, value = pair.partition("=")
         if not sep or not name.strip():
             raise UsageError(f"--param {pair!r}: expected NAME=VALUE")
         try:
-            out[name.strip()] = float(value)
+            number = float(value)
         except ValueError:
             raise UsageError(f"--param {pair!r}: {value!r} is not a number") from None
+        put(name.strip(), number, f"--param {pair.strip()}")
     return out
+
+
+def parse_param_overrides(pairs: list[str] | None, files: list[str] | None) -> dict[str, float]:
+    """Parameter overrides from ``--params`` files and ``--param NAME=VALUE`` pairs.
+
+    See :func:`parse_param_sources` (the same, with where each value came from).
+    """
+    return {k: v for k, (v, _) in parse_param_sources(pairs, files).items()}
 
 
 def add_debug(p: argparse.ArgumentParser) -> None:
@@ -74,22 +142,57 @@ def add_debug(p: argparse.ArgumentParser) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    """``--debug``, ``--param``, ``--params`` and ``--json``: every command's."""
     add_debug(p)
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="parameter override (SI units)")
-    p.add_argument("--params", action="append", metavar="FILE.toml", help="parameter overrides from a TOML file")
+    p.add_argument(
+        "--params",
+        action="append",
+        metavar="FILE.toml",
+        help="parameter overrides from a TOML file of NAME = VALUE lines (SI units; see below)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _vehicle_options(p: argparse.ArgumentParser) -> None:
+def add_vehicle_options(p: argparse.ArgumentParser) -> None:
+    """The options of every command that builds the vehicle (one helper for all of them).
+
+    ``--debug``, ``--param``, ``--params``, ``--json`` (:func:`_common`), the
+    contact (``--contact`` or ``--wheel``/``--rail``), the track
+    (``--cant``, ``--gauge-mm``, ``--flange-back-mm``) and ``--spec``; read
+    by :func:`_load`.
+    """
+    _common(p)
     p.add_argument(
         "--contact",
         default=None,
-        help="WHEEL/RAIL profile pair (names or files), a wheel alone on 60E1 (e.g. flanged-cone:0.05), "
-        "or conical:<lambda>",
+        help="WHEEL/RAIL profile pair (names or files; WHEEL::RAIL or WHEEL,RAIL for any paths), a wheel alone on "
+        "60E1 (e.g. flanged-cone:0.05), or conical:<lambda>",
     )
-    p.add_argument("--cant", default="1/40", help="rail inclination of a profile pair, e.g. 1/40")
+    p.add_argument(
+        "--wheel", metavar="FILE|NAME", help="wheel profile (S1002, flanged-cone:<lambda>, a file); not with --contact"
+    )
+    p.add_argument("--rail", metavar="FILE|NAME", help="rail profile (60E1, UIC60, a file); not with --contact")
+    p.add_argument(
+        "--cant",
+        default="1/40",
+        help="rail inclination of a profile pair, e.g. 1/40 (a rail file's own inclination is not applied twice)",
+    )
     p.add_argument("--gauge-mm", type=float, default=1435.0, help="track gauge of a profile pair [mm]")
     p.add_argument("--flange-back-mm", type=float, default=1360.0, help="wheelset flange-back spacing [mm]")
+    p.add_argument(
+        "--spec", metavar="FILE.toml", help="a vehicle spec (modelgen format) to build instead of the paper's"
+    )
+
+
+#: The speed options of the commands that set the parameter V themselves.
+SPEED_OPTIONS = {
+    "simulate": "--speed",
+    "lyapunov": "--speed",
+    "stability": "--speeds",
+    "bifurcation": "--speeds",
+    "critical-speed": "--start-kmh/--min-kmh",
+}
 
 
 def print_json(obj) -> None:
@@ -103,33 +206,54 @@ def _parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="railsim", description="Simulation and analysis of the paper's vehicle.", epilog=EPILOG)
     p.add_argument("--debug", action="store_true", help="print the traceback of a failure")
     sub = p.add_subparsers(dest="command", required=True)
-    info = sub.add_parser("info", help="states, parameters with units and sources, model hash")
-    _common(info)
+    info = sub.add_parser("info", help="states, parameters with units and sources, model hash", epilog=EPILOG)
+    add_vehicle_options(info)
     info.add_argument("--aero", default="steady", choices=["none", "steady", "unsteady"])
-    sim = sub.add_parser("simulate", help="simulate the vehicle at one speed")
-    _common(sim)
-    _vehicle_options(sim)
+    sim = sub.add_parser("simulate", help="simulate the vehicle at one speed", epilog=EPILOG)
+    add_vehicle_options(sim)
     sim.add_argument("--speed", type=float, required=True, metavar="KMH", help="speed [km/h]")
     sim.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
     sim.add_argument("--t-end", type=float, default=10.0, metavar="S", help="simulated time [s]")
     sim.add_argument("--dt", type=float, default=1e-4, metavar="S", help="RK4 step [s]")
     sim.add_argument("--method", default="rk4", help="rk4, dopri5, radau, bdf or lsoda")
     sim.add_argument("--rtol", type=float, default=1e-8, help="tolerance of the adaptive methods")
-    sim.add_argument("--output-dt", type=float, default=1e-3, metavar="S", help="output interval [s]")
+    sim.add_argument(
+        "--output-dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help="output interval [s] (default 1 ms, coarser beyond 80 s: at most 80 000 rows, so 300 s stay below 50 MB)",
+    )
     sim.add_argument("--disturbance-mm", type=float, default=3.0, help="initial lateral offset of wheelset 1")
     sim.add_argument("--window", type=float, default=None, metavar="S", help="final window of the amplitudes")
-    sim.add_argument("--out", metavar="FILE.nc", help="write the result as NetCDF")
+    sim.add_argument("--out", metavar="FILE.nc", help="write the result as NetCDF (each state once, with units)")
+    sim.add_argument(
+        "--outputs",
+        action="store_true",
+        help="also write the output channels (Q, Y, N, Y/Q, sum Y, element forces, accelerations) into --out, "
+        "and report their maxima (--json: max_outputs)",
+    )
+    sim.add_argument("--float32", action="store_true", help="store states and outputs in single precision")
+    sim.add_argument("--compress", action="store_true", help="NetCDF-4 with zlib compression (h5netcdf)")
     sim.add_argument("--plot", metavar="DIR", help="write time histories, phase plots, sections and spectra")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
-    st = sub.add_parser("stability", help="eigenvalues versus speed and the linear critical speed")
-    _common(st)
-    _vehicle_options(st)
+    st = sub.add_parser("stability", help="eigenvalues versus speed and the linear critical speed", epilog=EPILOG)
+    add_vehicle_options(st)
     st.add_argument("--aero", default="none", help="aerodynamic loads: none or steady (unsteady: the mean load)")
     st.add_argument("--speeds", default="100:1500:25", metavar="A:B:STEP", help="speed sweep [km/h]")
     st.add_argument("--plot", metavar="FILE", help="root locus, damping ratios and the critical mode shape")
-    cs = sub.add_parser("critical-speed", help="nonlinear critical speed: where the hunting cycle disappears")
-    _common(cs)
-    _vehicle_options(cs)
+    st.add_argument(
+        "--smooth-mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="also linearise on the contact table smoothed by a moving average over +-MM (default: 0.5, and only "
+        "when an equilibrium sits within one table interval of a contact-geometry jump)",
+    )
+    cs = sub.add_parser(
+        "critical-speed", help="nonlinear critical speed: where the hunting cycle disappears", epilog=EPILOG
+    )
+    add_vehicle_options(cs)
     cs.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
     cs.add_argument("--method", default="path", help="path (the paper's), ramp, shooting or all")
     cs.add_argument("--start-kmh", type=float, default=550.0, help="speed where the hunting cycles are looked for")
@@ -137,9 +261,10 @@ def _parser() -> argparse.ArgumentParser:
     cs.add_argument("--step-kmh", type=float, default=25.0, help="speed step of the path following")
     cs.add_argument("--plot", metavar="FILE", help="amplitudes versus speed of the branches followed")
     cs.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    bf = sub.add_parser("bifurcation", help="hunting amplitudes versus speed (Fig. 8), stable and unstable")
-    _common(bf)
-    _vehicle_options(bf)
+    bf = sub.add_parser(
+        "bifurcation", help="hunting amplitudes versus speed (Fig. 8), stable and unstable", epilog=EPILOG
+    )
+    add_vehicle_options(bf)
     bf.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
     bf.add_argument("--speeds", default="300:600:20", metavar="A:B:STEP", help="speeds [km/h]")
     bf.add_argument("--no-shooting", action="store_true", help="path following only (no unstable branch)")
@@ -147,15 +272,17 @@ def _parser() -> argparse.ArgumentParser:
     bf.add_argument("--quiet", action="store_true", help="no progress on stderr")
     from railsim.cli_unsteady import add_lyapunov_parser
 
-    add_lyapunov_parser(sub, _common, _vehicle_options)
+    add_lyapunov_parser(sub, add_vehicle_options, epilog=EPILOG)
     from railsim.cli_study import add_study_parser
 
-    add_study_parser(sub)
-    c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair")
+    add_study_parser(sub, add_vehicle_options, epilog=EPILOG)
+    c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair", epilog=EPILOG)
     _common(c)
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
     c.add_argument("--rail", default="60E1", help="60E1 (UIC60) or a profile file")
-    c.add_argument("--cant", default="1/40", help="rail inclination, e.g. 1/40 (0 for a file already canted)")
+    c.add_argument(
+        "--cant", default="1/40", help="rail inclination, e.g. 1/40 (a rail file already canted is not canted again)"
+    )
     c.add_argument("--gauge-mm", type=float, default=1435.0, help="gauge 14 mm below the rail top")
     c.add_argument("--flange-back-mm", type=float, default=1360.0, help="wheelset flange-back spacing")
     c.add_argument("--radius-mm", type=float, default=430.0, help="nominal wheel radius")
@@ -166,19 +293,46 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _contact(args):
+    """The contact of a vehicle command: ``--contact``, or ``(--wheel, --rail)`` (defaults S1002 and 60E1)."""
+    wheel, rail = getattr(args, "wheel", None), getattr(args, "rail", None)
+    contact = getattr(args, "contact", None)
+    if wheel is None and rail is None:
+        return contact
+    if contact is not None:
+        given = " and ".join(f for f, v in (("--wheel", wheel), ("--rail", rail)) if v is not None)
+        raise UsageError(f"--contact and {given} both name the contact: give --contact WHEEL/RAIL or --wheel/--rail")
+    from railsim.contact.pair import DEFAULT_PAIR
+
+    return (wheel or DEFAULT_PAIR[0], rail or DEFAULT_PAIR[1])
+
+
 def _load(args) -> object:
-    """The vehicle for a command: aerodynamic mode, contact and ``--param``/``--params`` overrides."""
+    """The vehicle for a command: aerodynamic mode, spec, contact, track and ``--param``/``--params`` overrides.
+
+    A ``--param V`` (or ``V`` in a ``--params`` file) beside a command's own
+    speed option (:data:`SPEED_OPTIONS`) is refused: the speed would be given twice.
+    """
     from railsim.parameters import check_parameter
     from railsim.vehicle import AERO_MODES, load_vehicle
 
     aero = getattr(args, "aero", "steady")
     if aero not in AERO_MODES:
         raise UsageError(f"--aero must be none, steady or unsteady, got {aero!r}")
-    overrides = parse_param_overrides(args.param, args.params)
-    model = load_vehicle(aero=aero, contact=getattr(args, "contact", None), track=_track(args))
-    for k, v in overrides.items():
+    sources = parse_param_sources(args.param, args.params)
+    speed_option = SPEED_OPTIONS.get(args.command)
+    if "V" in sources and speed_option:
+        raise UsageError(
+            f"the speed is given twice, by {speed_option} and by {sources['V'][1]} (V is the speed in m/s):"
+            f" give it once, with {speed_option.split('/')[0]} (km/h)"
+        )
+    contact = _contact(args)
+    track = _track(args)
+    spec = getattr(args, "spec", None)
+    model = load_vehicle(aero=aero, contact=contact, track=track, **({"spec": spec} if spec else {}))
+    for k, (v, source) in sources.items():
         if k not in model.params:
-            raise UsageError(f"unknown parameter {k!r} (see `railsim info`)")
+            raise UsageError(f"{source}: unknown parameter {k!r} (see `railsim info`)")
         check_parameter(k, v, model.parameter_info.get(k, {}).get("unit", ""))
         model.params[k] = v
     return model
@@ -234,6 +388,9 @@ def cmd_info(args) -> int:
     print("parameters:")
     for p in info["parameters"]:
         print(f"  {p['name']:<10} {p['value']:<14.6g} {p['unit']:<8} {p['description']} [{p['source']}]")
+    print(f"{len(info['outputs'])} output channels (railsim simulate --outputs):")
+    for o in info["outputs"]:
+        print(f"  {o['name']:<18} {o['unit']:<6} {o['description']}")
     return 0
 
 
@@ -241,16 +398,21 @@ def cmd_simulate(args) -> int:
     import numpy as np
 
     from railsim.equilibrium import initial_state
-    from railsim.plots import LATERAL, plot_sections, plot_spectra, plot_time_histories
-    from railsim.simulate import METHODS, POINCARE_SECTION, simulate
+    from railsim.plots import LATERAL
+    from railsim.safety import safety_quotients
+    from railsim.simulate import METHODS, POINCARE_SECTION, default_output_dt, simulate
+    from railsim.simulation_plots import poincare_crossings, write_simulation_plots
 
     _check_speed("--speed", args.speed)
     if args.method not in METHODS:
         raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
     for flag in ("t_end", "dt", "output_dt", "rtol"):
         value = getattr(args, flag)
-        if not (np.isfinite(value) and value > 0):
+        if value is not None and not (np.isfinite(value) and value > 0):
             raise UsageError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
+    output_dt = default_output_dt(args.t_end, args.dt) if args.output_dt is None else max(args.output_dt, args.dt)
+    if (args.float32 or args.compress) and not args.out:
+        raise UsageError("--float32 and --compress describe the --out file: give --out FILE.nc")
     if args.out:
         check_output_file("--out", args.out, (".nc",))
     if args.plot:
@@ -266,16 +428,21 @@ def cmd_simulate(args) -> int:
         dt=args.dt if args.method == "rk4" else None,
         x0=x0,
         method=args.method,
-        output_dt=max(args.output_dt, args.dt),
+        output_dt=output_dt,
         rtol=args.rtol,
         atol=args.rtol * 1e-2,
         events=events,
         progress=not args.quiet and not args.json,
         keep_partial_on_interrupt=True,
     )
+    storage = {
+        "outputs": args.outputs,
+        "precision": "float32" if args.float32 else "float64",
+        "compress": args.compress,
+    }
     if res.status == "interrupted":
         if args.out and res.t.size > 1:
-            res.save(args.out)
+            res.save(args.out, **storage)
         kept = f"; the partial result is in {args.out}" if args.out and res.t.size > 1 else ""
         print(f"railsim simulate: interrupted at t = {res.t[-1]:.4g} s{kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -286,57 +453,10 @@ def cmd_simulate(args) -> int:
         raise UsageError(f"--window must be positive, got {window:g}")
     amplitudes = {n: 1e3 * res.amplitude(n, window) for n in LATERAL}
     freq = res.dominant_frequency("y_w1", window) if res.t.size > 8 else float("nan")
+    safety = safety_quotients(res, window=window)
     if args.out:
-        res.save(args.out)
-    plots = []
-    if args.plot:
-        d = Path(args.plot)
-        plots.append(str(plot_time_histories(res, d / "time_histories.png", window=window)))
-        plots.append(str(plot_spectra({args.aero: res}, d / "spectrum_y_w1.png", window=window)))
-        pairs = [
-            ("y_w1", "y_w2"),
-            ("y_w1", "y_w3"),
-            ("y_w1", "y_w4"),
-            ("y_w1", "y_f1"),
-            ("y_w1", "y_f2"),
-            ("y_w1", "y_c"),
-        ]
-        if res.event_t.size:
-            # on the section y_w1 = 0, so project on the other states; points of the final window only
-            late = res.event_t >= res.t[-1] - window
-            section_pairs = [
-                ("y_w2", "y_w3"),
-                ("y_w2", "y_w4"),
-                ("y_w2", "y_f1"),
-                ("y_w2", "y_f2"),
-                ("y_w2", "y_c"),
-                ("dy_w1", "y_w2"),
-            ]
-            plots.append(
-                str(
-                    plot_sections(
-                        res.event_x[late],
-                        res.state_names,
-                        section_pairs,
-                        d / "poincare.png",
-                        f"Poincaré section y_w1 = 0, dy_w1 < 0: {int(late.sum())} points in the last {window:g} s",
-                    )
-                )
-            )
-        if args.aero == "unsteady":
-            _, xs = res.stroboscopic(1.0 / model.params["f_a"], t_start=res.t[-1] - window)
-            plots.append(
-                str(
-                    plot_sections(
-                        xs,
-                        res.state_names,
-                        pairs,
-                        d / "stroboscopic.png",
-                        f"stroboscopic samples every {1 / model.params['f_a']:g} s",
-                    )
-                )
-            )
-            plots += _unsteady_plots(res, model, window, d)
+        res.save(args.out, **storage)
+    plots = write_simulation_plots(res, model, aero=args.aero, window=window, directory=args.plot) if args.plot else []
     summary = {
         "status": res.status,
         "message": res.message,
@@ -349,10 +469,14 @@ def cmd_simulate(args) -> int:
         "window_s": window,
         "amplitudes_mm": amplitudes,
         "dominant_frequency_hz": freq,
-        "poincare_points": int(res.event_t.size),
+        "poincare_points": int(res.event_t.size) if res.event_t.size else int(poincare_crossings(res)[0].size),
+        "output_dt_s": output_dt,
+        "safety": safety.as_dict(),
         "out": args.out,
         "plots": plots,
     }
+    if args.outputs:
+        summary["max_outputs"] = res.max_outputs()
     if args.json:
         print_json(summary)
     else:
@@ -364,28 +488,18 @@ def cmd_simulate(args) -> int:
         print(
             f"dominant frequency of y_w1: {freq:.3f} Hz; {summary['simulated_s']:g} s simulated in {res.wall_s:.2f} s"
         )
+        print(f"running safety over the last {window:g} s (2 m sliding mean):")
+        for line in safety.lines():
+            print(f"  {line}")
+        if args.outputs:
+            top = sorted(summary["max_outputs"].items(), key=lambda kv: -(kv[1] or 0.0))
+            forces = [f"{k} {v / 1e3:.2f} kN" for k, v in top if k.startswith(("Q_", "Y_", "sumY_"))][:4]
+            print(f"largest wheel-rail forces over the run: {', '.join(forces)}; all channels in {args.out or '--out'}")
     if res.status != "ok":
         kept = f" (the result up to then is in {args.out})" if args.out else ""
         print(f"railsim simulate: error: stopped early ({res.status}): {res.message}{kept}", file=sys.stderr)
         return EXIT_NUMERICAL
     return 0
-
-
-def _unsteady_plots(res, model, window: float, d) -> list[str]:
-    """Under unsteady loads: every body's stroboscopic map on (y, dy/dt) and the labelled spectrum of y_w1."""
-    from railsim.analysis import combination_peaks
-    from railsim.plots import plot_body_sections, plot_combination_spectrum
-
-    period = 1.0 / model.params["f_a"]
-    out = [str(plot_body_sections(res, period, d / "stroboscopic_bodies.png", t_start=res.t[-1] - window))]
-    sel = res.window(window)
-    t, y = res.t[sel], res.dof("y_w1")[sel]
-    try:
-        peaks = combination_peaks(t, y, model.params["f_a"])
-    except ValueError:  # too short or non-uniform: no labelled spectrum
-        return out
-    out.append(str(plot_combination_spectrum(t, y, peaks, d / "combination_spectrum_y_w1.png", title="y_w1")))
-    return out
 
 
 def _speeds(text: str):
@@ -422,17 +536,34 @@ def _check_speed(flag: str, kmh: float) -> None:
         raise UsageError(f"{flag}: {kmh:g} km/h is above {3.6 * MAX_SPEED:.0f} km/h, beyond the contact model")
 
 
+def _no_crossing_note(exc, what: str) -> str:
+    """A :class:`railsim.stability.NoCrossingError` as a note in km/h."""
+    text = f"{what}: stable from {3.6 * exc.lo:.1f} to {3.6 * exc.hi:.1f} km/h"
+    if exc.lost_at is not None:
+        return text + f", no equilibrium at {3.6 * exc.lost_at:.1f} km/h ({exc.cause})"
+    if exc.limit is not None:
+        return text + f", the highest speed searched ({3.6 * exc.limit:.0f} km/h, the contact model's range)"
+    return text
+
+
 def cmd_stability(args) -> int:
     import numpy as np
 
-    from railsim.stability import critical_mode, critical_value, eigen_sweep, label_mode
+    from railsim.equilibrium import EquilibriumError
+    from railsim.linearisation import SMOOTHING_HALF_WIDTH, jump_warnings, smoothed_linear_critical_speed, table_jumps
+    from railsim.parameters import MAX_SPEED
+    from railsim.stability import NoCrossingError, critical_mode, critical_value, eigen_sweep, label_mode
 
     speeds = _speeds(args.speeds)
+    if args.smooth_mm is not None and not (math.isfinite(args.smooth_mm) and 0 < args.smooth_mm <= 5):
+        raise UsageError(f"--smooth-mm must lie in (0, 5] mm, got {args.smooth_mm:g}")
     if args.plot:
         check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     model = _load(args)
     sweep = eigen_sweep(model, "V", speeds / 3.6)
     real = sweep.max_real()
+    table = model.contact_table
+    jumps = table_jumps(table)
     rows = []
     for p, mr in zip(sweep.points, real, strict=True):
         osc = p.frequencies > 0.05
@@ -443,27 +574,84 @@ def cmd_stability(args) -> int:
                 "damping_ratio": float(np.min(p.damping_ratios[osc])) if osc.any() else None,
                 "frequency_hz": float(p.frequencies[0]),
                 "mode": label_mode(p, 0),
+                "near_jump": [w.state for w in jump_warnings(table, model.state_names, p.x_eq, jumps)],
             }
         )
+    notes = []
+    if sweep.stopped_at is not None:
+        notes.append(f"the sweep stopped at {3.6 * sweep.stopped_at:.1f} km/h: {sweep.stop_reason}")
     crossing = [i for i in range(1, len(real)) if real[i - 1] < 0 <= real[i]]
-    crit = None
+    crit, searched_kmh = None, [float(speeds[0]), 3.6 * float(sweep.values[-1])]
+    xtol = 0.05 / 3.6
     if crossing:
         i = crossing[0]
-        v = critical_value(model, "V", sweep.values[i - 1], sweep.values[i], n=2, xtol=0.05 / 3.6)
+        v = critical_value(model, "V", sweep.values[i - 1], sweep.values[i], n=2, xtol=xtol)
         crit = critical_mode(model, v, 0.1 / 3.6)
+    elif real[0] >= 0:
+        notes.append(f"already unstable at {speeds[0]:g} km/h, the lowest speed of the sweep")
+    elif sweep.stopped_at is None and sweep.values[-1] < MAX_SPEED:
+        # no crossing in the sweep: the search extends itself above it, up to the contact model's range
+        last = float(sweep.values[-1])
+        step = float(sweep.values[-1] - sweep.values[-2]) if sweep.values.size > 1 else 25 / 3.6
+        try:
+            v = critical_value(model, "V", last, min(last + step, MAX_SPEED), n=2, xtol=xtol, extend_to=MAX_SPEED)
+            crit = critical_mode(model, v, 0.1 / 3.6)
+            notes.append(f"no crossing in the sweep; the search above it found {3.6 * v:.1f} km/h")
+            searched_kmh[1] = 3.6 * v
+        except NoCrossingError as exc:
+            notes.append(_no_crossing_note(exc, "no crossing in the sweep nor above it"))
+            searched_kmh[1] = 3.6 * exc.hi
+    warnings = jump_warnings(table, model.state_names, crit.point.x_eq, jumps) if crit else []
+    smoothed, half = None, SMOOTHING_HALF_WIDTH if args.smooth_mm is None else 1e-3 * args.smooth_mm
+    if warnings or args.smooth_mm is not None:
+        try:
+            smoothed = smoothed_linear_critical_speed(
+                model,
+                half,
+                v_min=float(speeds[0]) / 3.6,
+                v_max=float(speeds[-1]) / 3.6,
+                v_limit=MAX_SPEED,
+                tol=xtol,
+                n=max(2, min(len(speeds), 100)),
+            )
+        except NoCrossingError as exc:
+            notes.append(_no_crossing_note(exc, f"on the table smoothed over ±{1e3 * half:g} mm"))
+        except (EquilibriumError, ValueError) as exc:
+            notes.append(f"on the table smoothed over ±{1e3 * half:g} mm: {exc}")
     if args.plot:
         from railsim.plots import plot_stability
 
         plot_stability(sweep, args.plot, crit)
+    wheelsets = [n for n in model.state_names if n.startswith("y_w") and n[3:].isdigit()]
+
+    def eq_mm(c) -> dict:
+        return {n: 1e3 * float(c.point.x_eq[model.state_index(n)]) for n in wheelsets}
+
+    if crit is None and not notes:
+        notes.append("no crossing in the sweep")
     out = {
         "aero": args.aero,
-        "contact": model.contact_table.description,
+        "contact": table.description,
         "linear_critical_speed_kmh": 3.6 * crit.speed if crit else None,
         "mode": crit.mode if crit else None,
         "frequency_hz": crit.frequency_hz if crit else None,
         "mode_shape": {k: {"amplitude": a, "phase_rad": ph} for k, (a, ph) in crit.shape.items()} if crit else None,
+        "equilibrium_mm": eq_mm(crit) if crit else None,
+        "warnings": [w.as_dict() for w in warnings],
+        "contact_jumps_mm": [1e3 * j.y for j in jumps],
+        "smoothing_half_width_mm": 1e3 * half if (warnings or args.smooth_mm is not None) else None,
+        "linear_critical_speed_smoothed_kmh": 3.6 * smoothed.speed if smoothed else None,
+        "smoothed": None
+        if smoothed is None
+        else {
+            "frequency_hz": smoothed.frequency_hz,
+            "mode": smoothed.mode,
+            "equilibrium_mm": eq_mm(smoothed),
+        },
+        "searched_kmh": searched_kmh,
         "neutral_states": sweep.points[0].neutral,
-        "note": sweep.note or ("" if crit else "no crossing in the sweep"),
+        "notes": notes,
+        "note": "; ".join(notes),
         "sweep": rows,
         "plot": args.plot,
     }
@@ -477,11 +665,23 @@ def cmd_stability(args) -> int:
         )
     else:
         print(
-            f"no linear critical speed in {speeds[0]:g}..{speeds[-1]:g} km/h "
-            f"(largest real part {real.max():.3g} 1/s). {sweep.note}"
+            f"no linear critical speed in {searched_kmh[0]:g}..{searched_kmh[1]:.0f} km/h "
+            f"(largest real part in the sweep {real.max():.3g} 1/s)"
         )
+    for w in warnings:
+        print(f"warning: {w.message()}")
+    if smoothed is not None:
+        ys = ", ".join(f"{v:.3f}" for v in out["smoothed"]["equilibrium_mm"].values())
+        print(
+            f"linear critical speed on the contact table smoothed over ±{1e3 * half:g} mm (moving average): "
+            f"{3.6 * smoothed.speed:.1f} km/h, {smoothed.frequency_hz:.2f} Hz, mode {smoothed.mode} "
+            f"(wheelsets at {ys} mm)"
+        )
+    for n in notes:
+        print(f"note: {n}")
     for r in rows[:: max(1, len(rows) // 12)]:
-        print(f"  {r['speed_kmh']:7.1f} km/h  max Re {r['max_real']:+.4f} 1/s  {r['mode']}")
+        near = f"  (near a contact jump: {', '.join(r['near_jump'])})" if r["near_jump"] else ""
+        print(f"  {r['speed_kmh']:7.1f} km/h  max Re {r['max_real']:+.4f} 1/s  {r['mode']}{near}")
     return 0
 
 
@@ -760,6 +960,7 @@ def main(argv: list[str] | None = None) -> int:
     from modelgen.command import run_command
 
     args = _parser().parse_args(argv)
+    _notices_as_lines(f"railsim {args.command}")
     commands = {
         "info": cmd_info,
         "contact": cmd_contact,
@@ -773,6 +974,28 @@ def main(argv: list[str] | None = None) -> int:
     return run_command(
         "railsim", args.command, lambda: commands[args.command](args), exit_status, debug=getattr(args, "debug", False)
     )
+
+
+def _notices_as_lines(where: str) -> None:
+    """Print railsim's notices (:class:`railsim.contact.pair.ContactNotice`) as one ``note:`` line on stderr."""
+    import warnings
+
+    from railsim.contact.pair import ContactNotice
+
+    previous = warnings.showwarning
+    if getattr(previous, "_railsim", False):
+        previous = previous._previous  # type: ignore[attr-defined]
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ContactNotice):
+            print(f"{where}: note: {message}", file=sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    show._railsim = True  # type: ignore[attr-defined]
+    show._previous = previous  # type: ignore[attr-defined]
+    warnings.showwarning = show
+    warnings.simplefilter("always", ContactNotice)
 
 
 def exit_status(exc: BaseException) -> int | None:

@@ -10,18 +10,24 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from railsim.cli import UsageError, add_debug, print_json
+from railsim.cli import UsageError, add_debug, add_vehicle_options, print_json
 from railsim.errors import EXIT_INTERRUPTED
 from railsim.output_paths import check_output_dir
 
+VEHICLE_NOTE = (
+    "The vehicle options override the study file's vehicle: --contact/--wheel/--rail its contact, "
+    "--cant/--gauge-mm/--flange-back-mm the track, --spec the vehicle spec, and --param/--params add fixed "
+    "parameters to its [parameters] (a name there, or a factor's, given again is an error). "
+)
 
-def add_study_parser(sub) -> None:
-    """The ``study`` subcommand and its three actions."""
+
+def add_study_parser(sub, vehicle_options=add_vehicle_options, epilog: str = "") -> None:
+    """The ``study`` subcommand and its three actions; ``run`` and ``l25`` take the vehicle options."""
     st = sub.add_parser("study", help="parameter studies (orthogonal arrays, full factorials) on a pool or Dask")
     acts = st.add_subparsers(dest="action", required=True)
     for name, text in (("run", "run a study file"), ("l25", "run the paper's L25 study (Sect. 3.5)")):
-        a = acts.add_parser(name, help=text)
-        add_debug(a)
+        a = acts.add_parser(name, help=text, epilog=VEHICLE_NOTE + epilog)
+        vehicle_options(a)
         if name == "run":
             a.add_argument("study", metavar="STUDY.toml", help="the study file")
         a.add_argument("--out", required=True, metavar="DIR", help="output directory (a rerun resumes it)")
@@ -30,7 +36,6 @@ def add_study_parser(sub) -> None:
         where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
         a.add_argument("--retry-failed", action="store_true", help="recompute the cases stored as failed")
         a.add_argument("--cases", metavar="LIST", help="compute only these cases, e.g. 1,2,5 (0: the nominal vehicle)")
-        a.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         a.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r = acts.add_parser("report", help="re-render the analysis of a study directory (computes nothing)")
     add_debug(r)
@@ -54,8 +59,10 @@ def cmd_study(args) -> int:
     else:
         path = PAPER_L25 if args.action == "l25" else args.study
         check_output_dir("--out", args.out)
-        known = railsim.load_vehicle(aero="none").param_names
+        vehicle_spec = str(Path(args.spec).resolve()) if args.spec else None
+        known = railsim.load_vehicle(aero="none", **({"spec": vehicle_spec} if vehicle_spec else {})).param_names
         spec = load_study(path, known_params=known)
+        _override_vehicle(spec, args, known, vehicle_spec)
         if args.workers is not None and args.workers < 1:
             raise UsageError(f"--workers must be at least 1, got {args.workers}")
         only = None
@@ -93,3 +100,35 @@ def cmd_study(args) -> int:
     if "computed" in out:
         print(f"{out['computed']} case(s) computed, {out['reused']} reused; files in {args.out}/")
     return 0
+
+
+def _override_vehicle(spec, args, known, vehicle_spec: str | None) -> None:
+    """Apply the command line's vehicle options to the study ``spec`` (see :data:`VEHICLE_NOTE`)."""
+    from railsim.cli import _check_lengths, _contact, parse_param_sources
+    from railsim.contact.pair import parse_inclination
+
+    contact = _contact(args)
+    if isinstance(contact, tuple):
+        contact = "::".join(contact)  # the unambiguous pair separator (railsim.vehicle._split_pair)
+    if contact is not None:
+        spec.contact = contact
+    _check_lengths(args, ("gauge_mm", "flange_back_mm"))
+    track = {
+        "inclination": parse_inclination(args.cant),
+        "gauge": args.gauge_mm / 1e3,
+        "flange_back_spacing": args.flange_back_mm / 1e3,
+    }
+    if track != {"inclination": 1.0 / 40.0, "gauge": 1.435, "flange_back_spacing": 1.360}:
+        spec.track = track
+    spec.vehicle_spec = vehicle_spec
+    factors = {f.param for f in spec.factors}
+    for name, (value, source) in parse_param_sources(args.param, args.params).items():
+        if name not in known:
+            raise UsageError(f"{source}: unknown parameter {name!r} (see `railsim info`)")
+        if name in factors:
+            raise UsageError(f"{source}: {name} is a factor of the study {spec.source}; a factor's levels set it")
+        if name in spec.parameters:
+            raise UsageError(
+                f"parameter {name} is given twice, by [parameters] of {spec.source} and by {source}: give it once"
+            )
+        spec.parameters[name] = value

@@ -158,10 +158,9 @@ def bifurcation(args, model, speeds) -> int:
     return 0
 
 
-def add_lyapunov_parser(sub, common, vehicle_options) -> None:
-    """The ``lyapunov`` subcommand's options."""
-    ly = sub.add_parser("lyapunov", help="Lyapunov exponents (Benettin on the variational equations)")
-    common(ly)
+def add_lyapunov_parser(sub, vehicle_options, epilog: str | None = None) -> None:
+    """The ``lyapunov`` subcommand's options; ``vehicle_options`` is :func:`railsim.cli.add_vehicle_options`."""
+    ly = sub.add_parser("lyapunov", help="Lyapunov exponents (Benettin on the variational equations)", epilog=epilog)
     vehicle_options(ly)
     ly.add_argument("--speed", type=float, required=True, metavar="KMH", help="speed [km/h]")
     ly.add_argument("--aero", default="unsteady", help="aerodynamic loads: none, steady or unsteady")

@@ -42,8 +42,10 @@ class VehicleModel(CompiledODE):
         Aerodynamic mode: ``none``, ``steady`` or ``unsteady``.
     """
 
-    def __init__(self, extension: ModuleType) -> None:
+    def __init__(self, extension: ModuleType, values: Mapping | None = None) -> None:
         self.metadata: dict = json.loads(extension.METADATA_JSON)
+        if values is not None:
+            _apply_runtime_values(self.metadata, values)
         defaults = {p["name"]: p["value"] for p in self.metadata["parameters"]}
         super().__init__(extension, defaults)
         self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
@@ -71,7 +73,7 @@ class VehicleModel(CompiledODE):
         self.aero = mode
 
     def info(self) -> dict:
-        """States, parameters with units and sources, tables and the model hash."""
+        """States, parameters with units and sources, tables, output channels and the model hash."""
         return {
             "name": self.name,
             "title": self.metadata.get("title", ""),
@@ -81,6 +83,10 @@ class VehicleModel(CompiledODE):
             "states": self.state_names,
             "parameters": [{**self.parameter_info[n], "value": self.params[n]} for n in self.param_names],
             "tables": [{k: t[k] for k in ("name", "kind", "source", "description")} for t in self.metadata["tables"]],
+            "outputs": [
+                {"name": n, "unit": u, "description": d}
+                for n, u, d in zip(self.output_names, self.output_units, self.output_descriptions)
+            ],
             "contact": self.contact_table.description if self.contact_table else None,
             "aero": self.aero,
             "jacobian_nonzeros": int(self.jacobian_sparsity().nnz),
@@ -122,22 +128,9 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
     derived and compiled into the cache.
     """
     if spec is not None:
-        from modelgen.build import build_from_key, build_key, emit_sources
-        from modelgen.derive import derive
-        from modelgen.spec import load_spec
-        from modelgen.vehicle import metadata
+        from modelgen.vehicle import compile_spec
 
-        s = load_spec(spec)
-        system = derive(s).system()
-        n_cubic = sum(1 for t in s.tables.values() if t.kind == "contact")
-        n_pwl = sum(1 for t in s.tables.values() if t.kind == "pwl")
-        meta = json.dumps(metadata(s, system), sort_keys=True)
-        key = build_key(system.fingerprint() + meta)
-
-        def emit(directory: Path, module: str):
-            return emit_sources(system, directory, module, n_tables=(n_cubic, n_pwl), metadata=meta)
-
-        return build_from_key(key, s.name, emit, verbose=verbose)[0]
+        return compile_spec(Path(spec), verbose=verbose)
     wanted = _generated_fingerprint(REPO_GENERATED)
     try:
         from railsim import _paper_vehicle as installed  # type: ignore[attr-defined]
@@ -149,7 +142,42 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
         raise ImportError("the compiled vehicle is not installed and generated/ is missing: run `make build`")
     from modelgen.vehicle import compile_generated
 
-    return compile_generated(REPO_GENERATED, VEHICLE_NAME, verbose=verbose)
+    return compile_generated(REPO_GENERATED, VEHICLE_NAME, verbose=verbose, spec_path=_default_spec())
+
+
+def _default_spec() -> Path:
+    """The shipped vehicle's spec (modelgen's ``vehicles/paper.toml``)."""
+    from modelgen.vehicle import DEFAULT_SPEC
+
+    return DEFAULT_SPEC
+
+
+def _apply_runtime_values(meta: dict, values: Mapping) -> None:
+    """Put a spec's runtime inputs (:func:`modelgen.vehicle.runtime_values`) into a module's metadata, checked.
+
+    The compiled module holds the numbers of the spec that first built it; a
+    spec whose numbers alone changed shares that module, so the numbers and
+    characteristics always come from the spec being loaded.
+    """
+    from railsim.errors import InputError
+    from railsim.parameters import check_parameter
+
+    spec = values.get("spec") or meta.get("spec", "spec")
+    meta["spec"] = spec
+    given = {p["name"]: p for p in values["parameters"]}
+    if sorted(given) != sorted(p["name"] for p in meta["parameters"]):
+        raise InputError(f"{spec}: its parameters do not match the compiled module's (rebuild with modelgen build)")
+    for p in meta["parameters"]:
+        v = given[p["name"]]
+        value = v["value"]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{spec}: parameter {p['name']!r}, field 'value': must be a finite number, got {value!r}")
+        check_parameter(p["name"], float(value), "" if v["signed"] else v["unit"], where=f"{spec}: parameter")
+        p.update(value=float(value), unit=v["unit"], description=v["description"], source=v["source"])
+    for t in meta["tables"]:
+        if t["kind"] == "pwl" and t["name"] in values["tables"]:
+            t.update(values["tables"][t["name"]])
+    meta["title"] = values.get("title", meta.get("title", ""))
 
 
 def load_vehicle(
@@ -186,7 +214,9 @@ def load_vehicle(
     -------
     VehicleModel
     """
-    model = VehicleModel(vehicle_extension(spec))
+    from modelgen.vehicle import runtime_values
+
+    model = VehicleModel(vehicle_extension(spec), runtime_values(Path(spec) if spec is not None else _default_spec()))
     model.set_aero(aero)
     for k, v in {**dict(params or {}), **overrides}.items():
         model.params[k] = v
@@ -194,17 +224,23 @@ def load_vehicle(
     return model
 
 
-def resolve_contact(contact: ContactTable | str | None, model: CompiledODE, track: Track | None = None) -> ContactTable:
-    """A contact table from a table, a pair name, or the default pair.
+def resolve_contact(
+    contact: ContactTable | str | tuple[str, str] | None, model: CompiledODE, track: Track | None = None
+) -> ContactTable:
+    """A contact table from a table, a pair name, a (wheel, rail) pair, or the default pair.
 
-    Names: ``WHEEL/RAIL`` with profile names or files understood by
-    :func:`railsim.contact.profiles.load_profile` (default ``S1002/60E1``,
-    rails inclined 1:40), e.g. ``flanged-cone:0.05/60E1`` or
-    ``/data/w.prw//data/r.prr`` (see :func:`_split_pair`); a wheel alone
+    Names (see :func:`_split_pair`): ``WHEEL::RAIL`` or ``WHEEL,RAIL``
+    (unambiguous, for any file paths), or ``WHEEL/RAIL`` with profile names
+    or files understood by :func:`railsim.contact.profiles.load_profile`
+    (default ``S1002/60E1``, rails inclined 1:40), e.g.
+    ``flanged-cone:0.05/60E1`` or ``/data/w.prw//data/r.prr``; a wheel alone
     (``flanged-cone:0.05``, ``S1002`` or a wheel file) runs on the default
-    rail, 60E1 at 1:40.  These go through
+    rail, 60E1 at 1:40.  A tuple ``(wheel, rail)`` (the command line's
+    ``--wheel``/``--rail``) needs no splitting.  These go through
     :func:`railsim.contact.pair.profile_pair` (the contact-geometry solver),
-    whose table description names the pair, e.g. ``flanged-cone:0.05/60E1 1:40``.
+    whose table description names the pair, e.g. ``flanged-cone:0.05/60E1 1:40``;
+    a rail file that is already inclined in its own coordinates is not
+    inclined again (see :func:`railsim.contact.pair.profile_pair`).
     ``conical:<lambda>`` (case-insensitive) is the analytic conical case
     (:func:`railsim.contact.tables.conical_table`).  The nominal radius,
     reference load and elastic constants are the model's parameters ``r_0``,
@@ -223,7 +259,14 @@ def resolve_contact(contact: ContactTable | str | None, model: CompiledODE, trac
         )
     from railsim.contact.pair import DEFAULT_PAIR, profile_pair
 
-    wheel, rail = DEFAULT_PAIR if contact is None else _split_pair(contact)
+    if contact is None:
+        wheel, rail = DEFAULT_PAIR
+    elif isinstance(contact, tuple):
+        if len(contact) != 2 or not all(isinstance(c, str) and c.strip() for c in contact):
+            raise ValueError(f"contact {contact!r}: expected a (wheel, rail) pair of profile names or files")
+        wheel, rail = (c.strip() for c in contact)
+    else:
+        wheel, rail = _split_pair(contact)
     t = Track() if track is None else track
     return profile_pair(
         wheel,
@@ -238,35 +281,71 @@ def resolve_contact(contact: ContactTable | str | None, model: CompiledODE, trac
     ).table
 
 
+#: Separators of a profile pair that never occur in a profile name, tried before ``/``.
+PAIR_SEPARATORS = ("::", ",")
+
+
 def _is_wheel(text: str) -> bool:
     """Whether ``text`` names a built-in wheel profile (value not checked) or an existing file."""
     low = text.strip().lower()
     if low == "s1002" or low.startswith(("conical:", "flanged-cone:")):
         return True
-    return Path(text.strip()).expanduser().is_file()
+    try:
+        return Path(text.strip()).expanduser().is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def _looks_like_file(text: str) -> bool:
+    """Whether ``text`` ends in a profile-file suffix (``.prw``, ``.prr``, ``.txt``, ...), existing or not."""
+    from railsim.contact.profiles import _PROFILE_SUFFIXES
+
+    return Path(text.strip()).suffix.lower() in _PROFILE_SUFFIXES
 
 
 def _split_pair(name: str) -> tuple[str, str]:
-    """Split ``WHEEL/RAIL`` at the first ``/`` whose left part is a wheel name or an existing file.
+    """Split a profile-pair name into (wheel, rail).
 
-    Every ``/`` is tried from the left, so file paths work on both sides
-    (``/data/w.prw//data/r.prr`` -> ``("/data/w.prw", "/data/r.prr")``).  A
-    name without ``/`` is a wheel on the default rail (60E1); its validity
-    is checked by :func:`railsim.contact.profiles.load_profile`.
+    Rules, in order:
+
+    1. ``WHEEL::RAIL`` or ``WHEEL,RAIL``: split at the (first) ``::``, else
+       at the (first) comma; either side may be any path, e.g.
+       ``/data/w.prw::/data/r.prr``.
+    2. ``WHEEL/RAIL``: split at the first ``/`` whose left part is a
+       built-in wheel name or an existing file
+       (``/data/w.prw//data/r.prr`` -> ``("/data/w.prw", "/data/r.prr")``
+       when ``/data/w.prw`` exists); failing that, at the first ``/`` whose
+       left part ends in a profile-file suffix (``.prw``, ``.prr``,
+       ``.txt``, ``.dat``, ``.csv``, ...), so that a missing file is
+       reported by name rather than as a bad pair.
+    3. A name without a separator, or a wheel file alone, is a wheel on the
+       default rail (60E1).
+
+    Its validity is checked by :func:`railsim.contact.profiles.load_profile`.
     """
     from railsim.contact.pair import DEFAULT_PAIR
 
     text = name.strip()
+    if not text:
+        raise ValueError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
+    for sep in PAIR_SEPARATORS:
+        if sep in text:
+            wheel, _, rail = text.partition(sep)
+            if not wheel.strip() or not rail.strip():
+                raise ValueError(f"contact {name!r}: expected WHEEL{sep}RAIL with a wheel and a rail on either side")
+            return wheel.strip(), rail.strip()
     if "/" not in text:
-        if not text:
-            raise ValueError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
         return text, DEFAULT_PAIR[1]
-    for i, ch in enumerate(text):
-        if ch == "/" and 0 < i < len(text) - 1 and _is_wheel(text[:i]):
+    cuts = [i for i, ch in enumerate(text) if ch == "/" and 0 < i < len(text) - 1]
+    for i in cuts:
+        if _is_wheel(text[:i]):
             return text[:i], text[i + 1 :]
     if _is_wheel(text):  # a wheel file alone
         return text, DEFAULT_PAIR[1]
+    for i in cuts:
+        if _looks_like_file(text[:i]):
+            return text[:i], text[i + 1 :]
     raise ValueError(
         f"contact {name!r}: expected WHEEL/RAIL (e.g. S1002/60E1 or flanged-cone:0.05/60E1) with a known wheel name"
-        " or an existing wheel file before a '/'"
+        " or an existing wheel file before a '/'; for file paths write WHEEL::RAIL or use --wheel FILE --rail FILE"
     )

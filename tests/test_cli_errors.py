@@ -152,7 +152,7 @@ def test_an_unexpected_error_is_one_line_and_debug_shows_the_traceback(capsys, m
 
 def test_params_files_are_documented_and_checked(capsys, tmp_path):
     bad = tmp_path / "p.toml"
-    bad.write_text("[parameters]\nM_c = 1\n")
+    bad.write_text("[suspension]\nM_c = 1\n")  # a [parameters] table is read (issue 12); any other is refused
     rc, _, err = run_main(capsys, "info", "--params", str(bad))
     assert_one_line_failure(rc, err, EXIT_INPUT, "NAME = VALUE")
     bad.write_bytes(b"\xff\xfe\x00")

@@ -23,7 +23,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from railsim.contact.pair import profile_pair
+from railsim.contact.pair import ContactNotice, profile_pair
 from railsim.contact.profiles import RailProfile, WheelProfile, load_profile
 from railsim.errors import InputError
 
@@ -178,6 +178,7 @@ def check_one_line(call, where: str):
     result = None
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a warning fails the example as an exception other than InputError
+        warnings.simplefilter("ignore", ContactNotice)  # but for the notice that a canted rail is not canted again
         try:
             result = call()
         except InputError as exc:
@@ -275,6 +276,7 @@ def test_cli_contact_reports_a_bad_profile_file_in_one_line(workdir, capsys, cas
     args = ["contact", "--wheel", str(path)] if kind == "wheel" else ["contact", "--rail", str(path)]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.simplefilter("ignore", ContactNotice)
         status = main([*args, "--points", str(POINTS)])
     err = capsys.readouterr().err
     assert status != 0

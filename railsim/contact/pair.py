@@ -13,6 +13,8 @@ process: loading the vehicle twice does not recompute the table.
 from __future__ import annotations
 
 import hashlib
+import math
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -40,6 +42,98 @@ TABLE_HALF_RANGE = 0.015
 TABLE_POINTS = 3001
 #: Most points of a table (0.3 um steps over +-15 mm); the contact search also has a memory budget.
 MAX_TABLE_POINTS = 100_001
+#: A rail measured as inclined by at least this in its own coordinates is already canted (half of 1:40).
+MIN_OWN_INCLINATION = 1.0 / 80.0
+#: A requested inclination within this fraction of the rail's own is the same cant (not applied twice).
+SAME_INCLINATION = 0.2
+
+
+class ContactNotice(UserWarning):
+    """A notice about a profile pair that changed nothing wrong but should be known (e.g. a cant not re-applied).
+
+    The command line prints it as one ``note:`` line on stderr.
+    """
+
+
+def _ratio(inclination: float) -> str:
+    """``1:40`` for 0.025 (one decimal when not a whole ratio)."""
+    if inclination == 0:
+        return "0"
+    n = 1.0 / inclination
+    return f"1:{n:.0f}" if abs(n - round(n)) < 0.05 else f"1:{n:.1f}"
+
+
+def own_inclination(rail) -> tuple[float, str]:
+    """The inclination a rail profile has in its own coordinates and how it is known.
+
+    Returns
+    -------
+    (inclination, source)
+        ``source`` is ``"declared"`` (the file says so, see
+        :class:`railsim.contact.profiles.RailProfile`), ``"measured"``
+        (:func:`railsim.contact.profiles.head_inclination` is at least
+        :data:`MIN_OWN_INCLINATION`, towards the track centre as a cant is) or
+        ``""`` (not inclined: 0).  A head measured as inclined the other way
+        is not taken as canted: gauge-corner wear reads so (1.5 mm of it on
+        60E1: -1:95).
+    """
+    from railsim.contact.profiles import head_inclination
+
+    if rail.inclination is not None:
+        return float(rail.inclination), "declared" if rail.inclination else ""
+    measured = head_inclination(rail)
+    if math.isfinite(measured) and measured >= MIN_OWN_INCLINATION:
+        return float(measured), "measured"
+    return 0.0, ""
+
+
+def applied_inclination(rail, requested: float, where: str) -> tuple[float, float, str]:
+    """The rotation to apply to a rail so that it is never canted twice.
+
+    Parameters
+    ----------
+    rail : RailProfile
+        The rail in its own coordinates.
+    requested : float
+        The rail inclination asked for (``--cant``) [-].
+    where : str
+        The rail's name, for the messages.
+
+    Returns
+    -------
+    (applied, own, note)
+        ``applied`` is the rotation to give the profile, ``own`` the
+        inclination it already has, ``note`` a notice ("" when none):
+
+        - a rail not inclined in its own coordinates: ``applied = requested``;
+        - an inclined rail and ``requested`` 0: used as it is (``applied`` 0);
+        - an inclined rail and ``requested`` within :data:`SAME_INCLINATION`
+          of its own: used as it is, with a notice.
+
+    Raises
+    ------
+    ContactGeometryError
+        An inclined rail and another non-zero ``requested``: canting it again
+        would incline it twice (one line: pass ``--cant 0``).
+    """
+    own, source = own_inclination(rail)
+    if not source:
+        return requested, 0.0, ""
+    how = "declared in the file" if source == "declared" else "measured from the symmetry of its head"
+    if requested == 0:
+        return 0.0, own, ""
+    if abs(requested - own) <= SAME_INCLINATION * abs(own):
+        return (
+            0.0,
+            own,
+            f"rail {where} is already inclined {_ratio(own)} in its own coordinates ({how}); it is not canted again"
+            f" by the requested {_ratio(requested)} (pass --cant 0 to use it as it is without this note)",
+        )
+    raise ContactGeometryError(
+        f"rail {where}: already inclined {_ratio(own)} in its own coordinates ({how}); canting it by a further"
+        f" {_ratio(requested)} would incline it twice: pass --cant 0 to use it as it is, or give an uncanted rail"
+        " (a header line '# cant 0' declares a file uncanted)"
+    )
 
 
 @dataclass(frozen=True)
@@ -49,6 +143,8 @@ class PairResult:
     geometry: ContactGeometry | None
     table: ContactTable
     conicity: dict[float, float]  # amplitude [m] -> equivalent conicity [-]
+    rail_own_inclination: float = 0.0  # the rail's inclination in its own coordinates [-] (0: none)
+    notes: tuple[str, ...] = ()  # notices (e.g. a cant not applied twice), also issued as ContactNotice
 
     @property
     def description(self) -> str:
@@ -128,6 +224,13 @@ def profile_pair(
     -----
     A profile file is memoised by path, size, modification time and content,
     so an edited file is read again.
+
+    A rail is never canted twice: a rail file already inclined in its own
+    coordinates (declared in its header, ``# cant 1/40``, or measured from
+    the symmetry of its head, :func:`own_inclination`) is used as it is when
+    ``inclination`` is 0 or (within 20 %) its own inclination, the latter
+    with a :class:`ContactNotice`; another ``inclination`` raises
+    :class:`ContactGeometryError` (see :func:`applied_inclination`).
     """
     if not 2 <= points <= MAX_TABLE_POINTS:
         raise ContactGeometryError(
@@ -138,7 +241,7 @@ def profile_pair(
         raise ContactGeometryError(
             f"profile pair {wheel}/{rail}: half_range must lie in (0, {MAX_DISPLACEMENT:g}] m, got {half_range!r}"
         )
-    return _pair(
+    result = _pair(
         wheel,
         rail,
         _file_stamp(wheel),
@@ -153,6 +256,9 @@ def profile_pair(
         float(half_range),
         int(points),
     )
+    for note in result.notes:
+        warnings.warn(note, ContactNotice, stacklevel=2)
+    return result
 
 
 def _file_stamp(spec: str) -> tuple[int, int, str] | None:
@@ -198,11 +304,15 @@ def _pair(
     from railsim.contact.profiles import load_profile
 
     y = np.linspace(-half_range, half_range, points)
-    track = Track(gauge=gauge, inclination=inclination, flange_back_spacing=flange_back_spacing)
     w = load_profile(wheel, "wheel")
     r = load_profile(rail, "rail")
     w = _with_radius(w, nominal_radius)
-    description = f"{wheel}/{rail} 1:{1 / inclination:g}" if inclination > 0 else f"{wheel}/{rail}"
+    applied, own, note = applied_inclination(r, inclination, rail)
+    track = Track(gauge=gauge, inclination=applied, flange_back_spacing=flange_back_spacing)
+    if own:
+        description = f"{wheel}/{rail} {_ratio(own)} (the rail file's own)"
+    else:
+        description = f"{wheel}/{rail} 1:{1 / inclination:g}" if inclination > 0 else f"{wheel}/{rail}"
     if gauge != Track.gauge or flange_back_spacing != Track.flange_back_spacing:
         description += f", gauge {1e3 * gauge:g} mm, flange-back spacing {1e3 * flange_back_spacing:g} mm"
     geom = contact_geometry(
@@ -228,7 +338,7 @@ def _pair(
             f"contact geometry {description}: no equivalent conicity: {exc}; the rolling-radius difference of this"
             " pair does not restore the wheelset: check that the profiles are a smooth wheel and rail"
         ) from None
-    return PairResult(geom, table, dict(zip(amplitudes, map(float, curve), strict=True)))
+    return PairResult(geom, table, dict(zip(amplitudes, map(float, curve), strict=True)), own, (note,) if note else ())
 
 
 def _with_radius(wheel, radius: float):

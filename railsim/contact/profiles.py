@@ -20,7 +20,12 @@ All quantities are SI (metres, radians).  Both profile classes describe the
     strictly increasing and **positive towards the field side**; ``height``
     [m] is vertical, z **up**, 0 at the top of the *uncanted* rail head and
     negative below.  Canting (rail inclination) is left to the caller, see
-    :func:`cant`.
+    :func:`cant`.  A rail file that is already inclined in its own
+    coordinates says so in a comment line (``# cant 1/40`` or
+    ``# inclination = 1/40``; SIMPACK files also a header key
+    ``inclination = 1/40``), kept as :attr:`RailProfile.inclination`, or is
+    measured so by :func:`head_inclination`; :func:`railsim.contact.pair.profile_pair`
+    then never cants it twice.
 
 Interpolation: :meth:`height_at` uses a monotone cubic (PCHIP) interpolant;
 :meth:`slope_at` and :meth:`curvature_at` use a ``not-a-knot`` cubic spline
@@ -98,6 +103,8 @@ __all__ = [
     "rail_60e1",
     "uic60",
     "cant",
+    "head_inclination",
+    "HEAD_DEPTHS",
     "read_yz",
     "read_simpack",
     "load_profile",
@@ -296,6 +303,11 @@ class RailProfile(_ProfileCurve):
         increasing, positive towards the field side.
     height : numpy.ndarray
         Vertical coordinate [m], z up, 0 at the top of the uncanted head.
+    inclination : float or None
+        The inclination the profile already has in its own coordinates, as
+        declared by its file (a header line ``# cant 1/40``, ``# inclination
+        = 1/40`` or, in a SIMPACK file, ``inclination = 1/40``); None when
+        not declared (then :func:`head_inclination` measures it).
 
     Notes
     -----
@@ -305,6 +317,7 @@ class RailProfile(_ProfileCurve):
     name: str
     u: np.ndarray
     height: np.ndarray
+    inclination: float | None = None
 
     def __post_init__(self) -> None:
         owner = f"RailProfile {self.name!r}"
@@ -313,6 +326,11 @@ class RailProfile(_ProfileCurve):
         _validate_pair(owner, "u", u, h)
         object.__setattr__(self, "u", u)
         object.__setattr__(self, "height", h)
+        if self.inclination is not None:
+            value = float(self.inclination)
+            if not (math.isfinite(value) and abs(value) < 0.2):
+                raise ProfileError(f"{owner}: inclination must be a small slope such as 1/40, got {self.inclination!r}")
+            object.__setattr__(self, "inclination", value)
 
     @property
     def _x(self) -> np.ndarray:
@@ -655,6 +673,116 @@ def cant(
     raise ProfileError(f"cant: origin must be 'centre' or 'top', got {origin!r}")
 
 
+#: Depths below the top of the head at which :func:`head_inclination` compares its two sides [m].
+HEAD_DEPTHS = tuple(k * 0.5e-3 for k in range(2, 29))  # 1 to 14 mm
+
+
+def _midpoint_slope(u: np.ndarray, h: np.ndarray, a: float) -> float:
+    """Slope d(mid-width)/d(depth) of the head rotated back by ``atan(a)``; NaN below three depths."""
+    t = math.atan(a)
+    c, sn = math.cos(t), math.sin(t)
+    ur, hr = c * u + sn * h, -sn * u + c * h
+    i = int(np.argmax(hr))
+    top = float(hr[i])
+    depths, mids = [], []
+    for d in HEAD_DEPTHS:
+        level = top - d
+        left = np.flatnonzero(hr[:i] < level)
+        right = np.flatnonzero(hr[i + 1 :] < level)
+        if left.size == 0 or right.size == 0:
+            break
+        jl, jr = int(left[-1]), i + 1 + int(right[0])
+        ul = ur[jl] + (level - hr[jl]) * (ur[jl + 1] - ur[jl]) / (hr[jl + 1] - hr[jl])
+        uq = ur[jr - 1] + (level - hr[jr - 1]) * (ur[jr] - ur[jr - 1]) / (hr[jr] - hr[jr - 1])
+        depths.append(d)
+        mids.append(0.5 * (ul + uq))
+    if len(depths) < 3:
+        return math.nan
+    return float(np.polyfit(depths, mids, 1)[0])
+
+
+def head_inclination(rail: RailProfile) -> float:
+    """The inclination the rail head has in its own coordinates, measured from its symmetry [-].
+
+    A new rail head (60E1, UIC60, ...) is symmetric about its centre line.
+    Rotated by a cant δ (as :func:`cant` does), the mid-points of its
+    horizontal chords at the depths :data:`HEAD_DEPTHS` (1 to 14 mm below
+    the top) move by δ·(d + u·du/dd), which changes with the depth d from
+    the R300 crown to the R80 and R13 arcs and the flanks; rotated back by
+    the right angle they line up vertically again.  The angle is found by
+    the secant method on the slope of mid-point against depth.
+
+    Parameters
+    ----------
+    rail : RailProfile
+        The rail, in its own coordinates (u + towards the field side, z up).
+
+    Returns
+    -------
+    float
+        Positive for a head inclined towards the track centre like a canted
+        rail (1/40 = 0.025 for a 1:40 file: the benchmark ``MBench_UIC60_v3.prr``
+        gives 0.02500, the generated 60E1 0); NaN when the profile does not
+        reach 2 mm below its top on both sides, or the sides do not line up
+        (not a symmetric head).
+    """
+    u, h = rail.u, rail.height
+    a0, a1 = 0.0, 0.01
+    f0 = _midpoint_slope(u, h, a0)
+    if not math.isfinite(f0):
+        return math.nan
+    if f0 == 0.0:
+        return 0.0
+    f1 = _midpoint_slope(u, h, a1)
+    for _ in range(20):
+        if not math.isfinite(f1) or f1 == f0:
+            return math.nan
+        a2 = a1 - f1 * (a1 - a0) / (f1 - f0)
+        if not abs(a2) < 0.2:
+            return math.nan
+        a0, f0, a1 = a1, f1, a2
+        f1 = _midpoint_slope(u, h, a1)
+        if abs(a1 - a0) < 1e-9:
+            return float(a1)
+    return math.nan
+
+
+_DECLARED = re.compile(r"^\s*(?:cant|inclination)\s*[:=]?\s*([-+0-9./:]+|none)\s*$", re.IGNORECASE)
+
+
+def _parse_declared(where: str, lineno: int | None, text: str) -> float:
+    """A declared rail inclination (``1/40``, ``1:40``, ``0.025``, ``40``, ``0``, ``none``) [-]."""
+    t = text.strip().lower().replace(":", "/")
+    at = f"{where}: line {lineno}" if lineno else where
+    try:
+        if t == "none":
+            value = 0.0
+        elif "/" in t:
+            num, den = t.split("/", 1)
+            value = float(num) / float(den)
+        else:
+            value = float(t)
+    except (ValueError, ZeroDivisionError):
+        raise ProfileError(f"{at}: declared inclination {text!r}: expected e.g. 1/40, 0.025 or 0") from None
+    if value > 1:  # "40" means 1:40
+        value = 1.0 / value
+    if not (math.isfinite(value) and 0 <= value < 0.2):
+        raise ProfileError(f"{at}: declared inclination {text!r}: expected a small slope such as 1/40, or 0")
+    return value
+
+
+def _declared_in_comments(where: str, lines: list[str]) -> float | None:
+    """The inclination declared on a comment line (``# cant 1/40``, ``! inclination = 1/40``), or None."""
+    for lineno, raw in enumerate(lines, start=1):
+        stripped = raw.strip()
+        if stripped[:1] not in ("#", "!"):
+            continue
+        m = _DECLARED.match(stripped.lstrip("#!"))
+        if m:
+            return _parse_declared(where, lineno, m.group(1))
+    return None
+
+
 # ---------------------------------------------------------------------------
 # File readers
 # ---------------------------------------------------------------------------
@@ -946,11 +1074,13 @@ def _build_profile(
     nominal_radius: float,
     flange_back: float | None,
     units_note: str,
+    inclination: float | None = None,
 ) -> WheelProfile | RailProfile:
     """Check, order, de-duplicate, re-reference and wrap points already in the package conventions (m).
 
     ``units_note`` says how the file's length unit was read and how to change
-    it (for the messages on implausible extents).
+    it (for the messages on implausible extents); ``inclination`` is a rail's
+    declared own inclination.
     """
     _check_magnitudes(where, x, h, lines, units_note)
     if x[-1] < x[0]:
@@ -977,7 +1107,7 @@ def _build_profile(
         )
     _check_shape(where, kind, x, h, lines)
     if kind == "rail":
-        return RailProfile(name, x, h)
+        return RailProfile(name, x, h, inclination)
     if flange_back is not None:
         fb = float(flange_back)
         if not (math.isfinite(fb) and 0.0 <= fb <= MAX_LATERAL_EXTENT):
@@ -1016,7 +1146,8 @@ def read_yz(
     path : str or Path
         Text file with two numbers per line, separated by whitespace and/or a
         comma; everything after ``#`` or ``!`` is a comment; blank lines are
-        ignored.
+        ignored.  A rail's comment line ``# cant 1/40`` (or ``# inclination =
+        1/40``, ``# cant 0``) declares its own inclination.
     kind : {"wheel", "rail"}
         Profile type to return.
     units : {"mm", "m"}
@@ -1133,6 +1264,7 @@ def _parse_yz(
         nominal_radius=nominal_radius,
         flange_back=flange_back,
         units_note=f"read in {units}; read_yz(units=...) sets the unit, the command line reads mm",
+        inclination=_declared_in_comments(where, lines) if kind == "rail" else None,
     )
 
 
@@ -1353,6 +1485,10 @@ def _parse_simpack(
     if mirror:
         y = -y
     h = zz if kind == "wheel" else -zz
+    declared = None
+    if kind == "rail":
+        key = next((k for k in ("inclination", "cant") if k in header), None)
+        declared = _parse_declared(where, None, header[key]) if key else _declared_in_comments(where, lines)
     return _build_profile(
         where,
         str(kind),
@@ -1363,6 +1499,7 @@ def _parse_simpack(
         nominal_radius=nominal_radius,
         flange_back=flange_back,
         units_note=units_note,
+        inclination=declared,
     )
 
 
