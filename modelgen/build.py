@@ -135,6 +135,7 @@ def emit_sources(
     n_tables: tuple[int, int] | None = None,
     header: str = "",
     metadata: str = "{}",
+    units: dict[str, str] | None = None,
 ) -> EmittedModel:
     """Write ``<module>_model.c``, ``<module>.pyx`` and ``rt.h`` into ``directory``.
 
@@ -155,6 +156,8 @@ def emit_sources(
         A C comment placed at the top of the model file.
     metadata : str
         JSON text stored in the module as ``METADATA_JSON``.
+    units : dict of str to str, optional
+        SI units of states and parameters by name (the C file's legend).
     """
     t0 = time.perf_counter()
     directory.mkdir(parents=True, exist_ok=True)
@@ -164,7 +167,7 @@ def emit_sources(
     from modelgen.system import jacobian_chain
 
     chain = jacobian_chain(system)
-    c_text = CModule(system, chain, chunk=chunk).source(header=header)
+    c_text = CModule(system, chain, chunk=chunk, units=units).source(header=header)
     n_cubic, n_pwl = n_tables if n_tables is not None else count_tables(system)
     c_file = directory / f"{base}_model.c"
     pyx_file = directory / f"{base}.pyx"

@@ -107,6 +107,18 @@ class _Block:
     outputs: list[tuple[str, sp.Expr]]
 
 
+#: What each table-prelude symbol holds (channel label, derivative primes and argument), for comments.
+_TABLE_LABELS: dict[sp.Symbol, str] = {}
+
+#: C keywords and the identifiers of the generated functions and the runtime: a named intermediate
+#: with one of these names gets an anonymous local (``v<k>``) instead of its own name.
+C_RESERVED = frozenset(
+    """auto break case char const continue default do double else enum extern float for goto if inline int
+    long register restrict return short signed sizeof static struct switch typedef union unsigned void volatile
+    while _Bool _Complex _Imaginary t x p ctx w dx jv y J s q h k j n NAN INFINITY HUGE_VAL""".split()
+)
+
+
 def _table_prelude(exprs: list[sp.Expr]) -> tuple[dict[sp.Expr, sp.Symbol], list[tuple[int, sp.Expr, list]]]:
     """Replace table-channel applications by symbols filled once per call.
 
@@ -121,7 +133,9 @@ def _table_prelude(exprs: list[sp.Expr]) -> tuple[dict[sp.Expr, sp.Symbol], list
     replace: dict[sp.Expr, sp.Symbol] = {}
     for a in ordered:
         entries = blocks.setdefault((a.slot, a.args[0]), [])
+        label = a.label or f"channel {a.channel}"
         sym = sp.Symbol(f"_tab{len(blocks) - 1}_{a.channel}_{a.order}", real=True)
+        _TABLE_LABELS[sym] = f"{label}{chr(39) * a.order}({a.args[0]})"
         entries.append((a.channel, a.order, sym))
         replace[a] = sym
     return replace, [(slot, arg, entries) for (slot, arg), entries in blocks.items()]
@@ -151,6 +165,24 @@ def _comment(text: str) -> str:
     return text.replace("*/", "* /").replace("\n", " ")
 
 
+def _local_name(sym: sp.Symbol, code: str) -> str | None:
+    """The C name of a local holding ``sym``: its own name when that is a safe identifier, else None.
+
+    CSE temporaries keep their ``_c<k>`` names (spec names start with a
+    letter, so they cannot collide); a name that is a C keyword, an
+    identifier of the generated functions, or a function called in its own
+    definition is not used.
+    """
+    import re
+
+    name = sym.name
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,99}", name) or name in C_RESERVED or name.startswith("rt_"):
+        return None
+    if re.search(rf"\b{re.escape(name)}\s*\(", code):
+        return None
+    return name
+
+
 def _needed(intermediates: list[tuple[sp.Symbol, sp.Expr]], exprs: list[sp.Expr]) -> list[tuple[sp.Symbol, sp.Expr]]:
     """The intermediates that ``exprs`` use, directly or through other intermediates (in order)."""
     defs = dict(intermediates)
@@ -175,12 +207,21 @@ class CModule:
         Its Jacobian (from :func:`modelgen.system.jacobian_chain`).
     chunk : int
         Maximum number of statements per generated C function.
+    units : dict of str to str, optional
+        SI unit of states and parameters by name, for the header legend.
     """
 
-    def __init__(self, system: ExplicitSystem, chain: JacobianChain, chunk: int = DEFAULT_CHUNK) -> None:
+    def __init__(
+        self,
+        system: ExplicitSystem,
+        chain: JacobianChain,
+        chunk: int = DEFAULT_CHUNK,
+        units: dict[str, str] | None = None,
+    ) -> None:
         self.system = system
         self.chain = chain
         self.chunk = chunk
+        self.units = dict(units or {})
         self.n = len(system.states)
         self._base_names: dict[sp.Symbol, str] = {system.time: "t"}
         for i, s in enumerate(system.states):
@@ -190,7 +231,9 @@ class CModule:
         self.work_size = 1
 
     # -- block construction -------------------------------------------------
-    def _emit_block(self, name: str, out_array: str, block: _Block, schedule: bool = False) -> str:
+    def _emit_block(
+        self, name: str, out_array: str, block: _Block, schedule: bool = False, comments: dict[str, str] | None = None
+    ) -> str:
         exprs = [e for _, e in block.assignments] + [e for _, e in block.outputs]
         replace, calls = _table_prelude(exprs)
         exprs = [sp.sympify(e).xreplace(replace) for e in exprs]
@@ -212,7 +255,7 @@ class CModule:
                     f"rt_cubic2(q + {4 * channel}, s, h)",
                 )[order]
                 names[sym] = f"w[{slot}]"
-                lines.append(f"w[{slot}] = {call};")
+                lines.append(f"w[{slot}] = {call}; /* {_comment(_TABLE_LABELS.get(sym, sym.name))} */")
                 slot += 1
             prelude.append("{ " + " ".join(lines) + " }")
         # Emit every CSE temporary just before its first use: temporaries may
@@ -264,17 +307,49 @@ class CModule:
         for sym, target, e in stmts:
             code = printer.doprint(e)
             if sym is None:
-                lines.append(f"{target} = {code};")
+                note = (comments or {}).get(target[len(out_array) + 1 : -1], "")
+                lines.append(f"{target} = {code};" + (f"  /* {_comment(note)} */" if note else ""))
             elif sym in shared:
                 names[sym] = f"w[{slot}]"
                 slot += 1
-                lines.append(f"{names[sym]} = {code};")
+                lines.append(f"{names[sym]} = {code};  /* {_comment(sym.name)} */")
             else:
-                names[sym] = f"v{n_local}"
-                n_local += 1
-                lines.append(f"const double {names[sym]} = {code};")
+                local = _local_name(sym, code)
+                if local is None:
+                    local = f"v{n_local}"
+                    n_local += 1
+                names[sym] = local
+                lines.append(f"const double {local} = {code};")
         self.work_size = max(self.work_size, slot)
         return self._functions(name, out_array, prelude, lines)
+
+    def _legend(self) -> list[str]:
+        """A comment mapping every x[i], p[j] and runtime table to its name (and unit, when given)."""
+        units = self.units
+
+        def entry(array: str, k: int, name: str) -> str:
+            unit = units.get(name, "")
+            return _comment(f" *   {array}[{k}] {name}" + (f" [{unit}]" if unit else ""))
+
+        tables = sorted({(a.slot, a.label) for e in self._all_exprs() for a in e.atoms(TableChannel)})
+        pwl = sorted({(a.slot, a.label) for e in self._all_exprs() for a in e.atoms(PwlFunction)})
+        return [
+            "/* States x[i]:",
+            *[entry("x", i, s.name) for i, s in enumerate(self.system.states)],
+            " * Parameters p[j]:",
+            *[entry("p", j, q.name) for j, q in enumerate(self.system.params)],
+            " * Runtime tables: ctx->cubic[slot] channels "
+            + (", ".join(sorted({f"{slot}:{label}" for slot, label in tables})) or "none"),
+            " * and ctx->pwl[slot] characteristics " + (", ".join(f"{slot}:{t}" for slot, t in pwl) or "none") + ".",
+            " * Locals carry the names of the intermediates they hold (element forces such as F_xfL1,",
+            " * creepages, normal forces); _c<k> are common subexpressions; w[k] holds values shared",
+            " * between the split parts of a function (named in a comment).",
+            " */",
+        ]
+
+    def _all_exprs(self) -> list[sp.Expr]:
+        sys_ = self.system
+        return [sp.sympify(e) for _, e in sys_.intermediates] + [sp.sympify(e) for e in sys_.rhs]
 
     def _functions(self, name: str, out_array: str, prelude: list[str], lines: list[str]) -> str:
         sig = (
@@ -318,12 +393,19 @@ class CModule:
             assignments=_needed(list(sys_.intermediates), out_exprs),
             outputs=[(str(k), e) for k, e in enumerate(out_exprs)],
         )
-        rhs_code = self._emit_block("model_rhs", "dx", rhs_block, schedule=True)
-        jac_code = self._emit_block("model_jac_values", "jv", jac_block)
-        out_code = self._emit_block("model_outputs", "y", out_block)
+        states = sys_.state_names
+        rhs_notes = {str(i): f"rate of {states[i]}" for i in range(self.n)}
+        jac_notes = {
+            str(position[(i, j)]): f"J[{i}*{self.n}+{j}]: d(rate of {states[i]})/d({states[j]})" for i, j in position
+        }
+        out_notes = {str(k): o.name for k, o in enumerate(sys_.outputs)}
+        rhs_code = self._emit_block("model_rhs", "dx", rhs_block, schedule=True, comments=rhs_notes)
+        jac_code = self._emit_block("model_jac_values", "jv", jac_block, comments=jac_notes)
+        out_code = self._emit_block("model_outputs", "y", out_block, comments=out_notes)
         out = [
             "/* Generated by modelgen: do not edit. */",
             header,
+            *self._legend(),
             '#include "rt.h"',
             "",
             f"#define MODEL_N_STATES {self.n}",

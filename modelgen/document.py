@@ -17,7 +17,7 @@ import re
 import sympy as sp
 
 from modelgen.derive import Derivation
-from modelgen.runtime_functions import PwlFunction, TableChannel
+from modelgen.runtime_functions import CbrtPos, PwlFunction, SatEps, TableChannel
 
 _GREEK = {"phi", "psi", "beta", "theta", "delta", "xi", "eps", "mu", "nu", "rho", "eta", "zeta", "lambda"}
 
@@ -53,6 +53,11 @@ def to_latex(expr: sp.Expr, names: dict[sp.Symbol, str]) -> str:
         rep[a] = sp.Symbol(
             f"{fn}_{{\\mathrm{{{a.label.replace('_', ' ')}}}}}({sp.latex(a.args[0], symbol_names=names)})"
         )
+    for a in expr.atoms(CbrtPos):
+        rep[a] = sp.Symbol(f"\\sqrt[3]{{{sp.latex(a.args[0].xreplace(rep), symbol_names=names)}}}")
+    for a in expr.atoms(SatEps):
+        args = ", ".join(sp.latex(x.xreplace(rep), symbol_names=names) for x in a.args)
+        rep[a] = sp.Symbol(f"\\varepsilon_{{\\mathrm{{sat}}}}({args})")
     e = expr.xreplace(rep)
     return sp.latex(e, symbol_names=names, mul_symbol=None)
 
@@ -166,8 +171,7 @@ def document(d: Derivation) -> str:
         )
         for i in d.intermediates:
             if i.element == el.name:
-                lab = f" ({i.label})" if i.label else ""
-                w(f"- {lab.strip(' ()') or i.symbol.name}: $${latex_name(i.symbol.name)} = {to_latex(i.expr, names)}$$")
+                w(f"- {i.label or i.symbol.name}: $${latex_name(i.symbol.name)} = {to_latex(i.expr, names)}$$")
         w("")
     _outputs_section(d, names, w)
     if spec.corrections:

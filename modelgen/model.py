@@ -8,6 +8,7 @@ parameter vector, no rebuild), ``rhs(t, x)`` and ``jacobian(t, x)``.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator, Mapping, MutableMapping
 from types import ModuleType
 
@@ -82,6 +83,12 @@ class CompiledODE:
         for k, v in (defaults or {}).items():
             self.params[k] = v
         self._state_index = {n: i for i, n in enumerate(self.state_names)}
+        #: Role of every state (name, kind, body, dof, unit, spin) from the derivation (see
+        #: :func:`modelgen.vehicle.state_info`); a model without it (``build_ode``) has kind ``state``.
+        meta = json.loads(getattr(extension, "METADATA_JSON", "") or "{}")
+        self.state_info: list[dict] = meta.get("state_info") or [
+            {"name": n, "kind": "state", "body": "", "dof": "", "unit": "", "spin": False} for n in self.state_names
+        ]
         #: Output channels of the generated ``outputs`` function (names, SI units, descriptions).
         self.output_names: list[str] = list(getattr(extension, "OUTPUT_NAMES", ()))
         self.output_units: list[str] = list(getattr(extension, "OUTPUT_UNITS", ()))
@@ -106,6 +113,10 @@ class CompiledODE:
     def jacobian(self, t: float, x: np.ndarray) -> np.ndarray:
         """Dense Jacobian df/dx, shape (n, n)."""
         return self.core.jacobian(t, np.ascontiguousarray(x, dtype=float))
+
+    def states_of_kind(self, *kinds: str) -> list[int]:
+        """Indices of the states whose ``state_info`` kind is one of ``kinds`` (position, velocity, internal, state)."""
+        return [k for k, info in enumerate(self.state_info) if info["kind"] in kinds]
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, float]:
         """The output channels at time ``t`` [s] and state ``x``, by name (SI units, see ``output_units``)."""

@@ -186,7 +186,7 @@ def compile_spec(spec_path: Path, out_dir: Path | None = None, verbose: bool = F
         that first built it: read the runtime inputs with
         :func:`runtime_values`.
     """
-    from modelgen.build import EmittedModel, build_from_key, emit_sources
+    from modelgen.build import EmittedModel, build_from_key
 
     spec_path = Path(spec_path)
     name = _spec_name(spec_path)
@@ -203,18 +203,7 @@ def compile_spec(spec_path: Path, out_dir: Path | None = None, verbose: bool = F
         from modelgen.spec import load_spec
 
         spec = load_spec(spec_path)
-        system = derive(spec).system()
-        n_cubic = sum(1 for t in spec.tables.values() if t.kind == "contact")
-        n_pwl = sum(1 for t in spec.tables.values() if t.kind == "pwl")
-        meta = json.dumps(metadata(spec, system), indent=None, sort_keys=True)
-        return emit_sources(
-            system,
-            directory,
-            module,
-            n_tables=(n_cubic, n_pwl),
-            metadata=meta,
-            header=f"/* Model {spec.name!s} from {spec.path.name}; fingerprint {system.fingerprint()} */",
-        )
+        return _emit_vehicle(spec, derive(spec).system(), directory, module)
 
     return build_from_key(key, name, emit, verbose=verbose)[0]
 
@@ -225,7 +214,9 @@ def state_info(spec) -> list[dict]:
     ``kind`` is ``position``, ``velocity`` or ``internal`` (a series damper's
     coordinate); positions of translations are in m, of rotations in rad,
     velocities per second; internal states are displacements along the
-    element's axis [m].
+    element's axis [m] (their ``dof`` is the element).  ``spin`` marks the
+    spin angle of a wheelset and its rate (a neutral direction: no
+    stiffness acts on it).
     """
     from modelgen.spec import COORDINATES
 
@@ -234,13 +225,14 @@ def state_info(spec) -> list[dict]:
         for b in spec.bodies.values():
             for c in b.dofs:
                 unit = "m" if COORDINATES[c][0] == "translation" else "rad"
-                out.append(
-                    {"name": f"{prefix}{c}_{b.name}", "kind": kind, "body": b.name, "dof": c, "unit": unit + per}
-                )
+                name = f"{prefix}{c}_{b.name}"
+                spin = c == b.spin
+                out.append({"name": name, "kind": kind, "body": b.name, "dof": c, "unit": unit + per, "spin": spin})
     for el in spec.elements:
         if el.kind == "series_damper":
             body = el.fields["damper_end"].body
-            out.append({"name": el.fields["state"], "kind": "internal", "body": body, "dof": el.name, "unit": "m"})
+            name = el.fields["state"]
+            out.append({"name": name, "kind": "internal", "body": body, "dof": el.name, "unit": "m", "spin": False})
     return out
 
 
@@ -280,9 +272,28 @@ def metadata(spec, system) -> dict:
     }
 
 
+def _emit_vehicle(spec, system, directory: Path, module: str):
+    """Write the C file, the Cython wrapper (with the metadata) and rt.h of a derived vehicle into ``directory``."""
+    from modelgen.build import emit_sources
+
+    meta = metadata(spec, system)
+    units = {i["name"]: i["unit"] for i in meta["state_info"]}
+    units.update({q["name"]: q["unit"] for q in meta["parameters"]})
+    n_cubic = sum(1 for t in spec.tables.values() if t.kind == "contact")
+    n_pwl = sum(1 for t in spec.tables.values() if t.kind == "pwl")
+    return emit_sources(
+        system,
+        directory,
+        module,
+        n_tables=(n_cubic, n_pwl),
+        metadata=json.dumps(meta, indent=None, sort_keys=True),
+        header=f"/* Model {spec.name!s} from {spec.path.name}; fingerprint {system.fingerprint()} */",
+        units=units,
+    )
+
+
 def render(spec_path: Path = DEFAULT_SPEC) -> tuple[dict[str, str], str]:
     """Derive and emit a spec; return {file name: text} and the fingerprint."""
-    from modelgen.build import emit_sources
     from modelgen.derive import derive
     from modelgen.document import document
     from modelgen.spec import load_spec
@@ -290,18 +301,8 @@ def render(spec_path: Path = DEFAULT_SPEC) -> tuple[dict[str, str], str]:
     spec = load_spec(spec_path)
     d = derive(spec)
     system = d.system()
-    n_cubic = sum(1 for t in spec.tables.values() if t.kind == "contact")
-    n_pwl = sum(1 for t in spec.tables.values() if t.kind == "pwl")
-    meta = json.dumps(metadata(spec, system), indent=None, sort_keys=True)
     with tempfile.TemporaryDirectory() as tmp:
-        emit_sources(
-            system,
-            Path(tmp),
-            spec.name,
-            n_tables=(n_cubic, n_pwl),
-            metadata=meta,
-            header=f"/* Model {spec.name!s} from {spec.path.name}; fingerprint {system.fingerprint()} */",
-        )
+        _emit_vehicle(spec, system, Path(tmp), spec.name)
         files = {p.name: p.read_text() for p in sorted(Path(tmp).iterdir()) if p.is_file()}
     files[f"{spec.name}.md"] = document(d)
     return files, system.fingerprint()

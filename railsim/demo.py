@@ -92,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"railsim demo: {aero} aerodynamic loads, {args.speed:g} km/h ...", file=sys.stderr)
         case, res, model = run_case(aero, args.speed, args.t_end, args.dt, window)
         plot_time_histories(res, out / f"time_histories_{aero}.png", window=window)
-        res.save(out / f"result_{aero}.nc", outputs=True)
+        res.save(out / f"result_{aero}.nc", outputs=True, precision="float32")
         results[aero] = res
         summary["cases"][aero] = case
     plot_spectra(results, out / "spectrum_y_w1.png", window=window)

@@ -27,16 +27,15 @@ class EquilibriumError(NumericalError):
 
 
 def _partition(model) -> tuple[np.ndarray, np.ndarray]:
-    names = model.state_names
-    n_pos = sum(1 for s in names if not s.startswith("d") and not s.startswith(("y_hx", "y_sx")))
+    """Unknowns and equations of the static balance, from the derivation's state roles (``model.state_info``)."""
     unknowns, equations = [], []
-    for k, s in enumerate(names):
-        if k < n_pos:  # positions: unknown except the neutral spin angles
-            if not s.startswith("beta_w"):
+    for k, info in enumerate(model.state_info):
+        if info["kind"] == "position":  # unknown except the neutral spin angles
+            if not info.get("spin"):
                 unknowns.append(k)
-        elif s.startswith("d"):  # velocities: zero except the spin rates; their rates are equations
+        elif info["kind"] == "velocity":  # zero except the spin rates; their rates are equations
             equations.append(k)
-            if s.startswith("dbeta_w"):
+            if info.get("spin"):
                 unknowns.append(k)
         else:  # internal damper states: unknown, their rates are equations
             unknowns.append(k)
@@ -47,7 +46,7 @@ def _partition(model) -> tuple[np.ndarray, np.ndarray]:
 def residual_scale(model) -> np.ndarray:
     """Scales of the equations: g for accelerations, 1 m/s for damper rates (for the scaled residual)."""
     g = model.params["g"] if "g" in model.params else 9.81
-    return np.array([g if s.startswith("d") else 1.0 for s in model.state_names])
+    return np.array([g if info["kind"] == "velocity" else 1.0 for info in model.state_info])
 
 
 @contextmanager

@@ -50,6 +50,11 @@ class EigenPoint:
         States removed as structurally neutral.
     x_eq : numpy.ndarray
         The state linearised about.
+    kinds : list of str
+        Kind of each retained state (``position``, ``velocity``, ``internal``,
+        or ``state`` for a model without roles), from ``model.state_info``.
+    units : list of str
+        SI unit of each retained state (empty when the model does not say).
     """
 
     value: float
@@ -58,6 +63,13 @@ class EigenPoint:
     states: list[str]
     neutral: list[str]
     x_eq: np.ndarray
+    kinds: list[str] = field(default_factory=list)
+    units: list[str] = field(default_factory=list)
+
+    def positions(self) -> list[int]:
+        """Rows of the position states (all rows for a model without state roles)."""
+        pos = [i for i, k in enumerate(self.kinds) if k in ("position", "state")]
+        return pos or list(range(len(self.states)))
 
     @property
     def frequencies(self) -> np.ndarray:
@@ -76,15 +88,13 @@ class EigenPoint:
         Fig. 18); phases are relative to the largest component.
         """
         v = self.vectors[:, k]
-        if dofs is None:
-            names = [s for s in self.states if not s.startswith("d") and not s.startswith(("y_hx", "y_sx"))]
-        else:
-            names = dofs
+        names = [self.states[i] for i in self.positions()] if dofs is None else dofs
         idx = [self.states.index(s) for s in names]
         comp = v[idx]
         ref = comp[int(np.argmax(np.abs(comp)))]
         out = {}
-        rot = np.array([s.split("_")[0] in ("phi", "beta", "psi") for s in names])
+        units = self.units if len(self.units) == len(self.states) else [""] * len(self.states)
+        rot = np.array([units[i].startswith("rad") for i in idx])
         for group in (rot, ~rot):
             if not group.any():
                 continue
@@ -112,6 +122,7 @@ def eigen_analysis(model, x_eq: np.ndarray | None = None, t: float = 0.0, value:
     sel = w.imag >= -1e-12 * np.maximum(np.abs(w), 1.0)  # one of each conjugate pair
     w, V = w[sel], V[:, sel]
     order = np.argsort(-w.real)
+    info = getattr(model, "state_info", None) or [{"kind": "state", "unit": ""}] * model.n_states
     return EigenPoint(
         float(value),
         w[order],
@@ -119,6 +130,8 @@ def eigen_analysis(model, x_eq: np.ndarray | None = None, t: float = 0.0, value:
         [model.state_names[k] for k in keep],
         [model.state_names[k] for k in neutral],
         x,
+        [info[k]["kind"] for k in keep],
+        [info[k]["unit"] for k in keep],
     )
 
 
@@ -129,7 +142,8 @@ def _vehicle_equilibrium(model, x_guess=None):
 
 
 def _is_vehicle(model) -> bool:
-    return "y_w1" in model.state_names and "dbeta_w1" in model.state_names
+    """A vehicle: a model with wheelsets (their spin states, from the derivation's state roles)."""
+    return any(info.get("spin") for info in getattr(model, "state_info", []))
 
 
 class _Linearisation:
@@ -212,9 +226,7 @@ def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def label_mode(point: EigenPoint, k: int) -> str:
     """A short description of mode k: its frequency and the DOFs that dominate it."""
     v = point.vectors[:, k]
-    pos = [i for i, s in enumerate(point.states) if not s.startswith("d") and not s.startswith(("y_hx", "y_sx"))]
-    if not pos:
-        pos = list(range(len(point.states)))
+    pos = point.positions()
     mags = np.abs(v[pos])
     top = [point.states[pos[i]] for i in np.argsort(-mags)[:3] if mags[i] > 0.3 * mags.max()]
     f = point.frequencies[k]
