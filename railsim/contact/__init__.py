@@ -1,7 +1,11 @@
 """Wheel–rail contact: profiles, rigid contact geometry, Hertz, Kalker, conicity, tables.
 
-Modules: :mod:`~railsim.contact.profiles` (S1002, 60E1, conical, file
-readers), :mod:`~railsim.contact.flanged_cone` (a conical tread with the
+Modules: :mod:`~railsim.contact.profile` (the wheel and rail profile
+classes, canting, the rail's own inclination),
+:mod:`~railsim.contact.standard_profiles` (S1002, 60E1, conical),
+:mod:`~railsim.contact.profile_io` (file readers, profiles by name;
+:mod:`~railsim.contact.profiles` re-exports all three under the former
+name), :mod:`~railsim.contact.flanged_cone` (a conical tread with the
 S1002 flange, ``flanged-cone:<lambda>``), :mod:`~railsim.contact.geometry`
 (contact points, rolling radii, angles, roll and height of the wheelset,
 curvatures), :mod:`~railsim.contact.hertz` (semi-axes),
@@ -15,7 +19,7 @@ from railsim.contact.conicity import conicity_curve, equivalent_conicity
 from railsim.contact.flanged_cone import flanged_cone
 from railsim.contact.geometry import ContactGeometry, Track, contact_geometry, geometry_table
 from railsim.contact.pair import profile_pair
-from railsim.contact.profiles import load_profile
+from railsim.contact.profile_io import load_profile
 from railsim.contact.tables import ContactTable, conical_table
 
 __all__ = [

@@ -6,7 +6,7 @@ cycle.  :func:`flanged_cone` is the documented stand-in: an exactly conical
 tread with the S1002 (EN 13715) flange, so that the tread conicity is a free
 parameter and the flange is a real one.
 
-Construction (``S``, ``F`` in mm as in :func:`~railsim.contact.profiles.s1002_radius_increment_mm`;
+Construction (``S``, ``F`` in mm as in :func:`~railsim.contact.standard_profiles.s1002_radius_increment_mm`;
 ``S`` from the tape circle, flange at ``S < 0``; ``F`` the radius increment)
 ---------------------------------------------------------------------------------------------------
 S1002's flange root (section D) is a circle of radius ``R = 13`` mm about
@@ -56,15 +56,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from railsim.contact.profiles import (
-    _MIN_POINTS,
-    S1002_FLANGE_BACK,
-    S1002_SECTIONS,
-    ArrayLike,
-    WheelProfile,
-    _as_output,
-    s1002_radius_increment_mm,
-)
+from railsim.contact.profile import MIN_PROFILE_POINTS, ArrayLike, WheelProfile, as_output
+from railsim.contact.standard_profiles import S1002_FLANGE_BACK, S1002_SECTIONS, s1002_radius_increment_mm
 
 __all__ = [
     "FLANGED_CONE_PREFIX",
@@ -78,7 +71,7 @@ __all__ = [
     "parse_flanged_cone",
 ]
 
-#: Name prefix understood by :func:`railsim.contact.profiles.load_profile` (``flanged-cone:<lambda>``).
+#: Name prefix understood by :func:`railsim.contact.profile_io.load_profile` (``flanged-cone:<lambda>``).
 FLANGED_CONE_PREFIX = "flanged-cone:"
 
 _SECTION = {sec.name: sec for sec in S1002_SECTIONS}
@@ -173,7 +166,7 @@ def flanged_cone_radius_increment_mm(S: ArrayLike, conicity: float) -> ArrayLike
     out[tread] = -shape.conicity * Sa[tread]
     out[root] = fc + shape.shift - np.sqrt(np.clip(ROOT_RADIUS_MM**2 - (Sa[root] - sc) ** 2, 0.0, None))
     out[flange] = np.asarray(s1002_radius_increment_mm(Sa[flange])) + shape.shift
-    return _as_output(S, out)
+    return as_output(S, out)
 
 
 def flanged_cone(
@@ -220,8 +213,8 @@ def flanged_cone(
     circle (25.88 mm for lambda = 0.05, S1002: 28 mm).
     """
     shape = flanged_cone_shape(conicity)
-    if n < _MIN_POINTS:
-        raise ValueError(f"flanged_cone: n must be >= {_MIN_POINTS}, got {n}")
+    if n < MIN_PROFILE_POINTS:
+        raise ValueError(f"flanged_cone: n must be >= {MIN_PROFILE_POINTS}, got {n}")
     grid = np.linspace(_S_MIN_MM, _S_MAX_MM, int(n))
     breaks = np.array([sec.lower for sec in S1002_SECTIONS if sec.lower <= FLANK_END_MM] + [0.0, shape.tangent])
     spacing = (_S_MAX_MM - _S_MIN_MM) / (int(n) - 1)

@@ -1,7 +1,7 @@
 """Rigid wheel–rail contact geometry from profiles (2-D, per lateral displacement).
 
-In: a right-hand :class:`~railsim.contact.profiles.WheelProfile` and
-:class:`~railsim.contact.profiles.RailProfile` (the left ones are their
+In: a right-hand :class:`~railsim.contact.profile.WheelProfile` and
+:class:`~railsim.contact.profile.RailProfile` (the left ones are their
 mirror images), the track (rail inclination, gauge measured 14 mm below the
 rail top) and the wheelset (flange-back spacing), and a grid of wheelset
 lateral displacements y.
@@ -38,6 +38,7 @@ import numpy as np
 
 from railsim.contact.hertz import hertz_semi_axes_array
 from railsim.contact.kalker import kalker_coefficients
+from railsim.contact.profile import cant
 from railsim.contact.tables import ContactTable
 from railsim.errors import InputError
 from railsim.limits import memory_budget
@@ -364,8 +365,6 @@ def contact_geometry(
         :data:`MAX_GRID_POINTS` points, or a contact search beyond
         the memory budget (:func:`railsim.limits.memory_budget`).
     """
-    from railsim.contact.profiles import cant
-
     pair = description or f"{wheel.name}/{rail.name}" + (
         f" 1:{1 / track.inclination:g}" if track.inclination > 0 else ""
     )

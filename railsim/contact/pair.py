@@ -30,6 +30,8 @@ from railsim.contact.geometry import (
     contact_geometry,
     geometry_table,
 )
+from railsim.contact.profile import MAX_INCLINATION, head_inclination
+from railsim.contact.profile_io import MAX_FILE_BYTES, inclination_from_text, load_profile
 from railsim.contact.tables import ContactTable
 from railsim.errors import InputError
 
@@ -70,15 +72,13 @@ def own_inclination(rail) -> tuple[float, str]:
     -------
     (inclination, source)
         ``source`` is ``"declared"`` (the file says so, see
-        :class:`railsim.contact.profiles.RailProfile`), ``"measured"``
-        (:func:`railsim.contact.profiles.head_inclination` is at least
+        :class:`railsim.contact.profile.RailProfile`), ``"measured"``
+        (:func:`railsim.contact.profile.head_inclination` is at least
         :data:`MIN_OWN_INCLINATION`, towards the track centre as a cant is) or
         ``""`` (not inclined: 0).  A head measured as inclined the other way
         is not taken as canted: gauge-corner wear reads so (1.5 mm of it on
         60E1: -1:95).
     """
-    from railsim.contact.profiles import head_inclination
-
     if rail.inclination is not None:
         return float(rail.inclination), "declared" if rail.inclination else ""
     measured = head_inclination(rail)
@@ -153,21 +153,11 @@ class PairResult:
 
 def parse_inclination(text: str | float) -> float:
     """Rail inclination from ``1/40``, ``0.025`` or ``40`` (meaning 1:40)."""
-    if isinstance(text, int | float):
-        value = float(text)
-    else:
-        t = text.strip().replace(":", "/")
-        try:
-            if "/" in t:
-                num, den = t.split("/", 1)
-                value = float(num) / float(den)
-            else:
-                value = float(t)
-        except (ValueError, ZeroDivisionError):
-            raise InputError(f"rail inclination {text!r}: expected e.g. 1/40") from None
-    if value > 1:  # "40" means 1:40
-        value = 1.0 / value
-    if not 0 <= value < 0.2:
+    try:
+        value = inclination_from_text(text)
+    except ValueError:
+        raise InputError(f"rail inclination {text!r}: expected e.g. 1/40") from None
+    if not 0 <= value < MAX_INCLINATION:
         raise InputError(f"rail inclination {text!r}: expected a small slope such as 1/40")
     return value
 
@@ -268,8 +258,6 @@ def _file_stamp(spec: str) -> tuple[int, int, str] | None:
     modification-time tick; files too large to be read as a profile get none
     (they are refused when read).
     """
-    from railsim.contact.profiles import MAX_FILE_BYTES
-
     path = Path(spec.strip()).expanduser()
     try:
         st = path.stat()
@@ -301,8 +289,6 @@ def _pair(
 
     ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.
     """
-    from railsim.contact.profiles import load_profile
-
     y = np.linspace(-half_range, half_range, points)
     w = load_profile(wheel, "wheel")
     r = load_profile(rail, "rail")
