@@ -68,3 +68,14 @@ def test_a_non_physical_number_is_one_line_naming_the_file(tmp_path):
     spec = _edited(tmp_path, "neg.toml", K_PX, "K_px = { value = -1.0")
     with pytest.raises(InputError, match=r"neg\.toml: parameter K_px=-1 \[N/m\]: must not be negative"):
         railsim.load_vehicle(spec=spec)
+
+
+def test_contact_defaults_are_the_paper_vehicles():
+    """The contact functions' defaults (railsim.contact.defaults) are paper.toml's r_0, N_0, E_mod and nu."""
+    from railsim.contact import defaults
+
+    values = {p["name"]: p["value"] for p in runtime_values(DEFAULT_SPEC)["parameters"]}
+    assert (defaults.NOMINAL_RADIUS, defaults.NORMAL_LOAD) == (values["r_0"], values["N_0"])
+    assert (defaults.YOUNG_MODULUS, defaults.POISSON) == (values["E_mod"], values["nu"])
+    weight = values["g"] * (values["M_c"] + 2 * values["M_f"] + 4 * values["M_w"])
+    assert defaults.NORMAL_LOAD == pytest.approx(weight / 8, rel=1e-12)

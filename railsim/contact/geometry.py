@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from railsim.contact.defaults import NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.hertz import hertz_semi_axes_array
 from railsim.contact.kalker import kalker_coefficients
 from railsim.contact.profile import cant
@@ -309,9 +310,9 @@ def contact_geometry(
     y: np.ndarray,
     *,
     track: Track = Track(),
-    normal_load: float = 66150.0,
-    young_modulus: float = 2.1e11,
-    poisson: float = 0.3,
+    normal_load: float = NORMAL_LOAD,
+    young_modulus: float = YOUNG_MODULUS,
+    poisson: float = POISSON,
     wheel_step: float = 1e-5,
     coarse: int = 20,
     roll_coupling: bool = True,
@@ -531,7 +532,7 @@ def _check_result(geom: ContactGeometry) -> None:
             )
 
 
-def geometry_table(geom: ContactGeometry, poisson: float = 0.3, centre_radius: float | None = None) -> ContactTable:
+def geometry_table(geom: ContactGeometry, poisson: float = POISSON, centre_radius: float | None = None) -> ContactTable:
     """The runtime :class:`ContactTable` (model conventions) of a contact geometry.
 
     With ``centre_radius`` both rolling radii are shifted by one constant so

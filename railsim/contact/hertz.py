@@ -43,6 +43,8 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, elliprd
 
+from railsim.contact.defaults import POISSON, YOUNG_MODULUS
+
 __all__ = [
     "combined_modulus",
     "hertz_coefficients",
@@ -171,8 +173,8 @@ def hertz_semi_axes(
     normal_force: float,
     curvature_sum_a: float,
     curvature_sum_b: float,
-    young_modulus: float = 2.1e11,
-    poisson: float = 0.3,
+    young_modulus: float = YOUNG_MODULUS,
+    poisson: float = POISSON,
 ) -> tuple[float, float]:
     """Semi-axes of the Hertz contact ellipse.
 
@@ -241,8 +243,8 @@ def hertz_semi_axes_array(
     normal_force: float | np.ndarray,
     curvature_sum_a: float | np.ndarray,
     curvature_sum_b: float | np.ndarray,
-    young_modulus: float = 2.1e11,
-    poisson: float = 0.3,
+    young_modulus: float = YOUNG_MODULUS,
+    poisson: float = POISSON,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`hertz_semi_axes`.
 

@@ -36,6 +36,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from railsim.contact.defaults import POISSON
+
 __all__ = [
     "KALKER_A_OVER_B",
     "KALKER_POISSON",
@@ -139,7 +141,7 @@ def _split(values: np.ndarray, scalar: bool) -> CoefficientTuple:
     return tuple(np.ascontiguousarray(values[..., j]) for j in range(4))
 
 
-def kalker_coefficients(a_over_b: float | np.ndarray, poisson: float = 0.3) -> CoefficientTuple:
+def kalker_coefficients(a_over_b: float | np.ndarray, poisson: float = POISSON) -> CoefficientTuple:
     """Kalker's creep coefficients C11, C22, C23, C33.
 
     Parameters
@@ -174,7 +176,7 @@ def kalker_coefficients(a_over_b: float | np.ndarray, poisson: float = 0.3) -> C
     return _split(values, x.ndim == 0)
 
 
-def kalker_coefficients_derivative(a_over_b: float | np.ndarray, poisson: float = 0.3) -> CoefficientTuple:
+def kalker_coefficients_derivative(a_over_b: float | np.ndarray, poisson: float = POISSON) -> CoefficientTuple:
     """Derivatives dC11, dC22, dC23, dC33 with respect to a/b.
 
     Analytic derivative of the interpolant of :func:`kalker_coefficients`:

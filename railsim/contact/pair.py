@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from railsim.contact.conicity import conicity_curve
+from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.geometry import (
     MAX_DISPLACEMENT,
     ContactGeometry,
@@ -169,10 +170,10 @@ def profile_pair(
     inclination: float = 1.0 / 40.0,
     gauge: float = 1.435,
     flange_back_spacing: float = 1.360,
-    nominal_radius: float = 0.43,
-    normal_load: float = 66150.0,
-    young_modulus: float = 2.1e11,
-    poisson: float = 0.3,
+    nominal_radius: float = NOMINAL_RADIUS,
+    normal_load: float = NORMAL_LOAD,
+    young_modulus: float = YOUNG_MODULUS,
+    poisson: float = POISSON,
     half_range: float = TABLE_HALF_RANGE,
     points: int = TABLE_POINTS,
 ) -> PairResult:

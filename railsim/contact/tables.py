@@ -23,6 +23,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from modelgen.channels import CONTACT_CHANNELS, PRIMARY_CHANNELS
+from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.hertz import hertz_semi_axes
 from railsim.contact.kalker import kalker_coefficients
 
@@ -118,12 +119,12 @@ class ContactTable:
 def conical_table(
     conicity: float = DEFAULT_CONICITY,
     *,
-    r0: float = 0.43,
+    r0: float = NOMINAL_RADIUS,
     a0: float = 0.7465,
     rail_crown_radius: float = DEFAULT_RAIL_CROWN_RADIUS,
-    normal_load: float = 66150.0,
-    young_modulus: float = 2.1e11,
-    poisson: float = 0.3,
+    normal_load: float = NORMAL_LOAD,
+    young_modulus: float = YOUNG_MODULUS,
+    poisson: float = POISSON,
     y_max: float = 0.02,
     n: int = 401,
 ) -> ContactTable:
