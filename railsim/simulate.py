@@ -78,7 +78,13 @@ class SimulationResult:
     model_hash : str
         Fingerprint of the compiled model.
     event_t, event_x : numpy.ndarray
-        Times and states of the located events (dopri5).
+        Times [s] and states (SI) of the located events (dopri5), in time
+        order, shapes (n_events,) and (n_events, n_states).
+    event_index : numpy.ndarray
+        Which event each row of ``event_t`` is: the index into the
+        ``events`` list passed to :func:`simulate`, integer, shape
+        (n_events,) (empty for runs without events, and for files written
+        before it was stored).
     attrs : dict
         Further metadata (aerodynamic mode, contact table, versions).
     state_units : list of str
@@ -111,6 +117,7 @@ class SimulationResult:
     output_units: list[str] = field(default_factory=list)
     output_descriptions: list[str] = field(default_factory=list)
     y: np.ndarray | None = None
+    event_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     model: object = field(default=None, repr=False, compare=False)
 
     @property
@@ -164,9 +171,23 @@ class SimulationResult:
         xs = np.column_stack([np.interp(ts, self.t, self.x[:, k]) for k in range(self.x.shape[1])])
         return ts, xs
 
-    def poincare(self) -> np.ndarray:
-        """States at the located events (Poincaré section points), shape (n_events, n_states)."""
-        return self.event_x
+    def poincare(self, event: int | None = None) -> np.ndarray:
+        """States at the located events (Poincaré section points).
+
+        Parameters
+        ----------
+        event : int, optional
+            Only the crossings of this event (its index in the ``events``
+            list of the run); default: all of them, in time order.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_crossings, n_states), SI units.
+        """
+        if event is None:
+            return self.event_x
+        return self.event_x[self.event_index == event]
 
     # -- output channels -----------------------------------------------------
     def compute_outputs(self, model=None) -> np.ndarray:
@@ -283,6 +304,9 @@ class SimulationResult:
             coords["event"] = ("event", np.arange(self.event_t.size))
             data["event_t"] = (("event",), self.event_t, {"units": "s"})
             data["event_x"] = (("event", "state"), self.event_x)
+            if self.event_index.size == self.event_t.size:
+                ev_attrs = {"long_name": "index into the events of the run"}
+                data["event_index"] = (("event",), self.event_index.astype(np.int32), ev_attrs)
         attrs = {
             "status": self.status,
             "partial": int(self.partial),
@@ -355,6 +379,9 @@ class SimulationResult:
                 model_hash=str(attrs["model_hash"]),
                 event_t=ds["event_t"].values.copy() if has_events else np.zeros(0),
                 event_x=ds["event_x"].values.copy() if has_events else np.zeros((0, len(names))),
+                event_index=ds["event_index"].values.astype(np.int64)
+                if "event_index" in ds
+                else np.zeros(0, dtype=np.int64),
                 state_units=[str(ds[n].attrs.get("units", "")) for n in names] if "x" not in ds else [],
                 output_names=[str(n) for n in out_names],
                 output_units=[str(ds[n].attrs.get("units", "")) for n in out_names],
@@ -411,8 +438,18 @@ def _progress(done: float, total: float, start: float, enabled: bool) -> None:
 
 
 def _wheelset_columns(model) -> list[int]:
-    """State indices of the wheelset lateral displacements y_w* (the flange-limit check)."""
-    return [k for k, n in enumerate(model.state_names) if n.startswith("y_w")]
+    """State indices of the wheelsets' lateral displacements (the flange-limit check).
+
+    From the derivation's state roles: the ``y`` positions of the bodies that
+    run on a wheel–rail contact (the metadata's ``wheelsets``); none for a
+    model without them.
+    """
+    wheelsets = set(getattr(model, "metadata", {}).get("wheelsets", []))
+    return [
+        k
+        for k, info in enumerate(getattr(model, "state_info", []))
+        if info["kind"] == "position" and info["dof"] == "y" and info["body"] in wheelsets
+    ]
 
 
 def _flange_check(model, X: np.ndarray, t: np.ndarray, limit: float | None) -> tuple[int, str] | None:
@@ -520,8 +557,11 @@ def simulate(
         ``KeyboardInterrupt`` (the default, so that analyses calling
         :func:`simulate` in a loop stop at once).
     chunk : float
-        Simulated seconds per call into C (progress and flange checks
-        happen between chunks).
+        Simulated seconds per call into C [s] (progress and flange checks
+        happen between chunks).  For dopri5 it is rounded to a whole number
+        of output intervals (at least one), so that the output grid stays
+        t0 + k ``output_dt``, and the step-size control carries over from
+        one chunk to the next.
     **params : float
         Parameter overrides applied to ``model.params`` before the run.
 
@@ -560,7 +600,7 @@ def simulate(
         )
     else:
         out = _run_scipy(model, x, t0, t_end, method, output_dt or 1e-3, rtol, atol, flange_limit, dt)
-    t, X, status, message, ev_t, ev_x = out
+    t, X, status, message, ev_t, ev_x, ev_k = out
     if status == "interrupted" and not keep_partial_on_interrupt:
         raise KeyboardInterrupt
     if progress and status != "ok":
@@ -578,6 +618,7 @@ def simulate(
         ev_t,
         ev_x,
         _attrs(model),
+        event_index=ev_k,
         state_units=[i["unit"] for i in getattr(model, "metadata", {}).get("state_info", [])],
         output_names=list(getattr(model, "output_names", [])),
         output_units=list(getattr(model, "output_units", [])),
@@ -656,7 +697,12 @@ def _run_rk4(model, x, t0, t_end, dt, output_dt, flange_limit, progress, chunk, 
             _progress(done * dt, t_end - t0, start, progress)
     except KeyboardInterrupt:
         status, message = _interrupted(ts)
-    return np.concatenate(ts), np.concatenate(xs), status, message, np.zeros(0), np.zeros((0, model.n_states))
+    return np.concatenate(ts), np.concatenate(xs), status, message, *_no_events(model)
+
+
+def _no_events(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Event times, states and indices of a run that locates no events."""
+    return np.zeros(0), np.zeros((0, model.n_states)), np.zeros(0, dtype=np.int64)
 
 
 def _interrupted(ts: list[np.ndarray]) -> tuple[str, str]:
@@ -669,15 +715,29 @@ _DOPRI_STATUS = {0: "ok", 1: "non-finite", 2: "step-size", 3: "max-steps", 4: "e
 
 
 def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit, progress, chunk, start, h0):
+    """DOPRI5 in C, one call per chunk of whole output intervals, with step-size control carried across.
+
+    Every call starts on the output grid t0 + k ``output_dt`` and ends on it
+    (the last one at ``t_end``), so the rows of all chunks form one grid;
+    their times are set to t0 + k ``output_dt`` exactly (the C loop counts
+    from the chunk's start, which differs by round-off).  The step control
+    of each call (``ctrl``: proposed step, last error ratio) starts the
+    next, so a chunk boundary costs one RHS call and the shortened step
+    that lands on it, not a new initial-step guess and a restarted
+    controller.
+    """
     spec = [(model.state_index(e.state), float(e.value), int(e.direction)) for e in events]
-    ts, xs, evt, evx = [np.array([t0])], [x[None, :].copy()], [], []
-    t = t0
+    ts, xs, evt, evx, evk = [np.array([t0])], [x[None, :].copy()], [], [], []
+    k_end = int(np.floor((t_end - t0) / output_dt + 1e-9))  # last grid row at or before t_end
+    per_chunk = max(1, int(round(chunk / output_dt)))  # grid intervals per call
+    k, t = 0, t0
     status, message = "ok", ""
     steps = rejected = calls = 0
     ctrl = None  # step-size control carried from chunk to chunk
     try:
-        while t < t_end - 1e-12:
-            t_next = min(t_end, t + max(chunk, output_dt))
+        while t < t_end:
+            k_next = k + per_chunk
+            t_next = t0 + k_next * output_dt if k_next < k_end else t_end
             r = model.core.dopri5(
                 t,
                 x,
@@ -691,14 +751,17 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
             )
             ctrl = r["ctrl"]
             steps, rejected, calls = steps + r["steps"], rejected + r["rejected"], calls + r["rhs_calls"]
-            ts.append(r["t"][1:])
+            ts.append(_on_grid(r["t"][1:], t0, k, output_dt, t_end))
             xs.append(r["x"][1:])
             evt.append(r["event_t"])
             evx.append(r["event_x"])
+            evk.append(r["event_index"])
             hit = _flange_check(model, r["x"][1:], r["t"][1:], flange_limit)
             if hit is not None:
                 row, message = hit
                 ts[-1], xs[-1] = ts[-1][: row + 1], xs[-1][: row + 1]
+                keep = evt[-1] <= ts[-1][-1]  # no events after the last row kept
+                evt[-1], evx[-1], evk[-1] = evt[-1][keep], evx[-1][keep], evk[-1][keep]
                 status = "flange"
                 if _blown_up(model, xs[-1][-1], flange_limit):
                     status, message = "diverged", _diverged_message(message, None, None)
@@ -713,7 +776,7 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
                     else f"DOPRI5 stopped ({status}) at t = {t_last:.6g} s"
                 )
                 break
-            x, t = r["x"][-1].copy(), t_next
+            x, t, k = r["x"][-1].copy(), t_next, k_next
             _progress(t - t0, t_end - t0, start, progress)
     except KeyboardInterrupt:
         status, message = _interrupted(ts)
@@ -721,7 +784,39 @@ def _run_dopri5(model, x, t0, t_end, output_dt, rtol, atol, events, flange_limit
         message = f"DOPRI5: {steps} steps ({rejected} rejected), {calls} RHS calls, rtol {rtol:g}"
     ev_t = np.concatenate(evt) if evt else np.zeros(0)
     ev_x = np.concatenate(evx) if evx else np.zeros((0, model.n_states))
-    return np.concatenate(ts), np.concatenate(xs), status, message, ev_t, ev_x.reshape(-1, model.n_states)
+    ev_k = np.concatenate(evk).astype(np.int64) if evk else np.zeros(0, dtype=np.int64)
+    return np.concatenate(ts), np.concatenate(xs), status, message, ev_t, ev_x.reshape(-1, model.n_states), ev_k
+
+
+def _on_grid(t: np.ndarray, t0: float, k0: int, output_dt: float, t_end: float) -> np.ndarray:
+    """Output times of a chunk that started at grid row ``k0``, snapped to t0 + k ``output_dt`` exactly.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        The chunk's row times after its first row [s]: grid rows
+        t(k0) + j ``output_dt`` (j = 1, 2, ...) counted by the C loop from
+        the chunk's start, then possibly one final row off the grid (the
+        end time, or where the run stopped).
+    t0 : float
+        Start of the run [s].
+    k0 : int
+        Grid row at which the chunk started.
+    output_dt : float
+        Output interval [s].
+    t_end : float
+        End of the run [s]: a grid time within 1e-8 ``output_dt`` of it is
+        ``t_end`` itself (as the C loop snaps its last row).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``t`` with every row within 1e-8 ``output_dt`` of its grid time
+        replaced by that time.
+    """
+    grid = t0 + (k0 + np.arange(1, t.size + 1)) * output_dt
+    grid[np.abs(grid - t_end) <= 1e-8 * output_dt] = t_end
+    return np.where(np.abs(t - grid) <= 1e-8 * output_dt, grid, t)
 
 
 def _run_scipy(model, x, t0, t_end, method, output_dt, rtol, atol, flange_limit, h0):
@@ -761,4 +856,4 @@ def _run_scipy(model, x, t0, t_end, method, output_dt, rtol, atol, flange_limit,
         message = f"{names[method]} failed after t = {sol.t[-1] if sol.t.size else t0:.6g} s: {sol.message}"
     else:
         status, message = "ok", f"{names[method]}: {sol.nfev} RHS and {sol.njev} Jacobian evaluations"
-    return sol.t, X, status, message, np.zeros(0), np.zeros((0, model.n_states))
+    return sol.t, X, status, message, *_no_events(model)

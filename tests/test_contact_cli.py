@@ -26,7 +26,11 @@ def test_json_has_the_documented_fields_and_conicity_by_amplitude(tmp_path):
     for key in ("y", "delta_r", "contact_angle_left", "contact_angle_right", "roll", "a", "b"):
         assert len(d[key]) == 401, key
     assert set(d["equivalent_conicity"]) == {str(k) for k in range(1, 9)}
-    assert 0.1 < d["equivalent_conicity"]["3"] < 0.25
+    # EN 15302 Annex B for new S1002 on 60E1 at 1:40, 1435 mm gauge: the README's 0.37 / 0.23 / 0.18 / 0.16 at
+    # 1-4 mm, measured 0.3698 / 0.2291 / 0.1834 / 0.1647 on 401 points (finer tables move them by < 1e-3).
+    # A 1 mm wider gauge lowers the 3 mm value by 0.016, so 2e-3 is about 0.1 mm of track or wheelset geometry.
+    for amplitude, value in {"1": 0.3698, "2": 0.2291, "3": 0.1834, "4": 0.1647}.items():
+        assert d["equivalent_conicity"][amplitude] == pytest.approx(value, abs=2e-3), amplitude
     assert d["pair"] == "S1002/60E1 1:40"
     assert plot.stat().st_size > 10_000
 

@@ -124,7 +124,10 @@ def test_agreement_with_the_dytsi_table_in_magnitude(reference_dir):
 def test_manchester_pair_conicity_is_low_and_plausible():
     g = contact_geometry(s1002(0.46), rail_60e1(), np.linspace(-0.01, 0.01, 2001))
     tan_gamma = equivalent_conicity(g.y, g.delta_r, 0.003, 0.46, g.contact_spacing)
-    assert 0.1 < tan_gamma < 0.25
+    # measured 0.1836; the same pair at r0 = 0.43 m (the vehicle's table) gives 0.1835, the README's 0.18: the
+    # nominal radius hardly changes delta r(y).  2e-3 is about 0.1 mm of gauge (1 mm moves it by 0.016).
+    assert tan_gamma == pytest.approx(0.1836, abs=2e-3)
+    assert tan_gamma == pytest.approx(profile_pair().conicity[0.003], abs=1e-3)
 
 
 def test_vehicle_table_is_centred_and_flange_limited():
@@ -133,7 +136,10 @@ def test_vehicle_table_is_centred_and_flange_limited():
     k0 = np.argmin(np.abs(t.y))
     assert t.channels["r_L"][k0] == pytest.approx(0.43, abs=1e-12)  # pure rolling at the centre
     assert t.channels["phi_w"][k0] == 0.0 and t.channels["z_w"][k0] == 0.0
-    assert 0.1 < pair.conicity[0.003] < 0.25
+    # the README's 0.37 / 0.23 / 0.18 / 0.16 at 1-4 mm, measured 0.3707 / 0.2293 / 0.1835 / 0.1648; 2e-3 is
+    # about 0.1 mm of gauge (1 mm moves the 3 mm value by 0.016)
+    for amplitude, value in {0.001: 0.3707, 0.002: 0.2293, 0.003: 0.1835, 0.004: 0.1648}.items():
+        assert pair.conicity[amplitude] == pytest.approx(value, abs=2e-3), amplitude
     coef = t.cubic_coefficients()
     assert np.all(np.isfinite(coef))
 

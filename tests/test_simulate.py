@@ -123,13 +123,19 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_cli_json_and_netcdf(tmp_path):
     out = tmp_path / "run.nc"
-    r = run_cli("--speed", "300", "--aero", "unsteady", "--t-end", "1", "--out", str(out), "--json")
+    r = run_cli("--speed", "300", "--aero", "unsteady", "--t-end", "4", "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert d["status"] == "ok" and d["simulated_s"] == pytest.approx(1.0)
+    assert d["status"] == "ok" and d["simulated_s"] == pytest.approx(4.0)
     assert set(d["amplitudes_mm"]) == {"y_w1", "y_w2", "y_w3", "y_w4", "y_f1", "y_f2", "y_c"}
-    assert d["dominant_frequency_hz"] > 0 and d["out"] == str(out)
-    assert SimulationResult.load(out).t[-1] == pytest.approx(1.0)
+    assert d["out"] == str(out)
+    back = SimulationResult.load(out)
+    assert back.t[-1] == pytest.approx(4.0)
+    # y_w1 over the final half of the run: below the critical speed the disturbance has decayed and the wheelset
+    # follows the unsteady loads at f_a = 1 Hz (Table 2), measured 1.0007 Hz (0.02 Hz: a 2 s window of a decaying
+    # transient; a 1 s run's 0.5 s window would only see its 2 Hz first bin)
+    assert d["dominant_frequency_hz"] == pytest.approx(back.params["f_a"], abs=0.02)
+    assert d["dominant_frequency_hz"] == pytest.approx(back.dominant_frequency("y_w1", 2.0), rel=1e-9)
 
 
 @pytest.mark.parametrize(

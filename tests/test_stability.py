@@ -120,7 +120,11 @@ def test_vehicle_mode_crosses_at_the_reported_critical_speed(vehicle_critical):
     model.params["V"] = crit.speed - 2.0 / 3.6
     below = eigen_analysis(model, crit.point.x_eq)
     assert below.eigenvalues.real.max() < 0
-    assert crit.frequency_hz > 0.5 and crit.mode
+    # the README's centred figure, 1143.5 km/h and 20.40 Hz (measured 1143.48 km/h, 20.400 Hz): Brent brackets the
+    # crossing to 0.05 km/h, the README prints 0.1 km/h and 0.01 Hz; the front wheelset leads the mode
+    assert 3.6 * crit.speed == pytest.approx(1143.5, abs=0.1)
+    assert crit.frequency_hz == pytest.approx(20.40, abs=0.01)
+    assert "y_w1" in crit.mode
 
 
 def test_stability_cli_json():
@@ -133,7 +137,9 @@ def test_stability_cli_json():
     )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert 800 < d["linear_critical_speed_kmh"] < 1400 and d["frequency_hz"] > 0 and d["mode"]
+    # the README's 1143.5 km/h, 20.40 Hz (measured 1143.50 km/h from this sweep's bracket, 20.400 Hz)
+    assert d["linear_critical_speed_kmh"] == pytest.approx(1143.5, abs=0.1)
+    assert d["frequency_hz"] == pytest.approx(20.40, abs=0.01) and "y_w1" in d["mode"]
     assert len(d["sweep"]) == 7 and {"speed_kmh", "max_real", "damping_ratio"} <= set(d["sweep"][0])
 
 
@@ -144,12 +150,18 @@ def test_steady_crosswind_shifts_the_equilibrium_and_lowers_the_critical_speed(v
     _, centred = vehicle_critical
     model = railsim.load_vehicle(aero="steady")
     crit = linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
-    assert crit.speed < 0.6 * centred.speed  # sign and size: reported in the closing note
+    # the README's 321.5 km/h (measured 321.54 here, 321.55 by the CLI's sweep; Brent to 0.05 km/h)
+    assert 3.6 * crit.speed == pytest.approx(321.5, abs=0.1)
+    assert crit.speed < 0.3 * centred.speed
     x = crit.point.x_eq
-    assert x[model.state_index("y_c")] > 0.005  # the car body leans with the wind (> 5 mm)
+    # the car body leans with the wind: 7.57 mm measured (a regression value, to 2 %)
+    assert x[model.state_index("y_c")] == pytest.approx(7.57e-3, rel=0.02)
     shifts = np.abs([x[model.state_index(f"y_w{i}")] for i in range(1, 5)])
-    assert 0.15e-3 < shifts.max() < 0.25e-3  # a wheelset sits at the jump
-    assert crit.frequency_hz > 5  # and its wheelset-hunting mode is the one that goes unstable
+    # the rear wheelset sits within one table interval (0.01 mm) of the jump at 0.205 mm (measured 0.2001 mm)
+    assert int(np.argmax(shifts)) == 3 and abs(shifts.max() - 0.205e-3) <= 0.01e-3
+    # and its mode goes unstable: 23.06 Hz here, 23.19 Hz at the CLI's bracket 0.01 km/h away (on the jump's steep
+    # table the frequency moves fast with the linearisation point), above the centred 20.40 Hz
+    assert crit.frequency_hz == pytest.approx(23.1, abs=0.2) and "psi_w4" in crit.mode
 
 
 def test_parameter_changes_move_the_critical_speed_without_recompiling(vehicle_critical):

@@ -94,13 +94,131 @@ def test_jacobian_with_profile_contact_tables(seed):
     _assert_jacobian(model, 0.21, x)
 
 
-def test_jacobian_sparsity_covers_every_nonzero():
-    model = railsim.load_vehicle(aero="steady")
+#: Typical sizes of the states [m, rad; m/s, rad/s; m]: the scale of the finite-difference steps and perturbations.
+TYPICAL_POSITION, TYPICAL_VELOCITY, TYPICAL_INTERNAL = 1e-3, 1e-2, 1e-5
+#: Central-difference step relative to the state's size (or its typical size, if larger).
+FD_STEP = 1e-7
+#: An entry is a finite-difference nonzero when it exceeds its rounding noise this many times.
+SIGNIFICANT = 1e3
+
+
+def _typical_sizes(model) -> np.ndarray:
+    sizes = np.full(model.n_states, TYPICAL_POSITION)
+    for k, name in enumerate(model.state_names):
+        if name.startswith("d"):
+            sizes[k] = TYPICAL_VELOCITY
+        elif name.startswith("y_hx") or name.startswith("y_sx"):
+            sizes[k] = TYPICAL_INTERNAL
+    return sizes
+
+
+def fd_jacobian_with_noise(model, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences of ``model.rhs`` and an estimate of their rounding noise, both shape (n, n).
+
+    The step of column j is h_j = FD_STEP max(|x_j|, typical size).  The noise
+    of row i is read off the second differences f(x + h e_j) + f(x - h e_j)
+    - 2 f(x): for a smooth f they are h² f'', some 1e-7 of the differences
+    themselves at these steps, so what they show is the rounding of f_i's
+    terms (an overestimate where f'' is large), which can be far larger
+    than |f_i| itself (gravity preloads and left/right creep forces cancel
+    at the equilibrium).  The largest of them over all j (at
+    least eps |f_i| and eps sum_k |FD_ik x_k|, the rounding of the row's
+    linear terms), divided by 2 h_j, is the noise of entry (i, j).
+    """
+    n = model.n_states
+    h = FD_STEP * np.maximum(np.abs(x), _typical_sizes(model))
+    f0 = model.rhs(t, x)
+    fd = np.empty((n, n))
+    rounding = np.finfo(float).eps * np.abs(f0)
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = h[j]
+        fp, fm = model.rhs(t, x + e), model.rhs(t, x - e)
+        fd[:, j] = (fp - fm) / (2 * h[j])
+        rounding = np.maximum(rounding, np.abs(fp + fm - 2 * f0))
+    # a row linear in x can round symmetrically (zero second differences): then the rounding of its
+    # terms J_ik x_k, about eps sum_k |J_ik x_k|, bounds the noise
+    rounding = np.maximum(rounding, np.finfo(float).eps * (np.abs(fd) @ np.abs(x)))
+    return fd, rounding[:, None] / (2 * h[None, :])
+
+
+def nonzeros_outside(pattern: np.ndarray, nonzero: np.ndarray, names: list[str]) -> list[str]:
+    """The entries of the boolean mask ``nonzero`` that the boolean ``pattern`` lacks, as "d row / d col"."""
+    rows, cols = np.nonzero(nonzero & ~pattern)
+    return [f"d {names[i]} / d {names[j]}" for i, j in zip(rows, cols)]
+
+
+@pytest.fixture(scope="module")
+def fd_around_equilibrium():
+    """The default vehicle, its equilibrium and three random states 0.1 of a typical size around it, differenced.
+
+    The three primary/secondary dampers that default to zero (C_px, C_py,
+    C_sx) get 20 kN s/m, so that the pattern's entries of their terms are
+    exercised too (the pattern does not depend on parameter values); the
+    equilibrium does not depend on them.
+    """
+    from railsim.equilibrium import equilibrium
+
+    model = railsim.load_vehicle()
+    for name in ("C_px", "C_py", "C_sx"):
+        assert model.params[name] == 0.0
+        model.params[name] = 2e4
+    x_eq = equilibrium(model)
+    sizes = _typical_sizes(model)
+    states = [x_eq] + [
+        x_eq + 0.1 * sizes * np.random.default_rng(seed).normal(size=model.n_states) for seed in (1, 2, 3)
+    ]
+    return model, [(x, model.jacobian(0.1, x), *fd_jacobian_with_noise(model, 0.1, x)) for x in states]
+
+
+def test_finite_difference_nonzeros_lie_in_the_jacobian_sparsity_pattern(fd_around_equilibrium):
+    """Every entry of the finite-difference Jacobian above 1e3 times its rounding noise is in the pattern.
+
+    Measured: outside the pattern no entry exceeds 2 times its noise; 336 to
+    409 of the 553 pattern entries are finite-difference nonzeros at each
+    state, 424 at one state or another.  On most of the other 129 the
+    compiled Jacobian is exactly zero at these states (108 to 112 entries
+    per state: terms that cancel or vanish there), which a structural
+    pattern may hold.
+    """
+    model, cases = fd_around_equilibrium
     pattern = model.jacobian_sparsity().toarray() != 0
-    for seed in (4, 5):
-        J = model.jacobian(0.1, _random_state(model, np.random.default_rng(seed)))
-        assert not np.any((J != 0) & ~pattern)
+    names = model.state_names
+    seen = np.zeros_like(pattern)
+    for _, _, fd, noise in cases:
+        nonzero = np.abs(fd) > SIGNIFICANT * noise
+        assert nonzeros_outside(pattern, nonzero, names) == []
+        assert np.all(np.abs(fd[~pattern]) <= 10 * noise[~pattern])  # outside the pattern there is only noise
+        seen |= nonzero
+    assert seen.sum() > 400  # the check covers most of the pattern (424 of 553 measured)
     assert pattern.sum() < 0.5 * 62 * 62  # it is a real sparsity pattern
+    # the check can fail: drop single entries from a copy of the pattern and it names each of them
+    rows, cols = np.nonzero(seen)
+    for k in np.random.default_rng(0).choice(rows.size, size=5, replace=False):
+        i, j = rows[k], cols[k]
+        holed = pattern.copy()
+        holed[i, j] = False
+        reported = {
+            e for _, _, fd, noise in cases for e in nonzeros_outside(holed, np.abs(fd) > SIGNIFICANT * noise, names)
+        }
+        assert reported == {f"d {names[i]} / d {names[j]}"}
+
+
+def test_dense_jacobian_agrees_with_finite_differences_around_the_equilibrium(fd_around_equilibrium):
+    """On the finite-difference nonzeros, |J - FD| <= 1e-9 |FD| + 10 noise (measured: at most 3.5 noise).
+
+    The noise term dominates: the entries where FD is only 1e3 times its
+    noise agree to 1e-3, the large ones to 1e-9.
+    """
+    model, cases = fd_around_equilibrium
+    for _, jac, fd, noise in cases:
+        nonzero = np.abs(fd) > SIGNIFICANT * noise
+        bad = nonzero & (np.abs(jac - fd) > 1e-9 * np.abs(fd) + 10 * noise)
+        i, j = np.unravel_index(np.argmax(bad), bad.shape)
+        assert not bad.any(), (
+            f"d {model.state_names[i]} / d {model.state_names[j]}: {jac[i, j]} vs finite differences {fd[i, j]} "
+            f"(noise {noise[i, j]:.2g})"
+        )
 
 
 def spin_rolling_resistance(model) -> float:
