@@ -536,23 +536,13 @@ def _check_speed(flag: str, kmh: float) -> None:
         raise UsageError(f"{flag}: {kmh:g} km/h is above {3.6 * MAX_SPEED:.0f} km/h, beyond the contact model")
 
 
-def _no_crossing_note(exc, what: str) -> str:
-    """A :class:`railsim.stability.NoCrossingError` as a note in km/h."""
-    text = f"{what}: stable from {3.6 * exc.lo:.1f} to {3.6 * exc.hi:.1f} km/h"
-    if exc.lost_at is not None:
-        return text + f", no equilibrium at {3.6 * exc.lost_at:.1f} km/h ({exc.cause})"
-    if exc.limit is not None:
-        return text + f", the highest speed searched ({3.6 * exc.limit:.0f} km/h, the contact model's range)"
-    return text
-
-
 def cmd_stability(args) -> int:
-    import numpy as np
+    """``railsim stability``: check the options, analyse (:func:`railsim.stability_report.stability_report`), print.
 
-    from railsim.equilibrium import EquilibriumError
-    from railsim.linearisation import SMOOTHING_HALF_WIDTH, jump_warnings, smoothed_linear_critical_speed, table_jumps
-    from railsim.parameters import MAX_SPEED
-    from railsim.stability import NoCrossingError, critical_mode, critical_value, eigen_sweep, label_mode
+    The sweep ``--speeds`` is in km/h, ``--smooth-mm`` in mm; the analysis
+    takes m/s and m.  ``--json`` prints :meth:`~railsim.stability_report.StabilityReport.as_dict`.
+    """
+    from railsim.stability_report import stability_report
 
     speeds = _speeds(args.speeds)
     if args.smooth_mm is not None and not (math.isfinite(args.smooth_mm) and 0 < args.smooth_mm <= 5):
@@ -560,101 +550,14 @@ def cmd_stability(args) -> int:
     if args.plot:
         check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     model = _load(args)
-    sweep = eigen_sweep(model, "V", speeds / 3.6)
-    real = sweep.max_real()
-    table = model.contact_table
-    jumps = table_jumps(table)
-    rows = []
-    for p, mr in zip(sweep.points, real, strict=True):
-        osc = p.frequencies > 0.05
-        rows.append(
-            {
-                "speed_kmh": 3.6 * p.value,
-                "max_real": float(mr),
-                "damping_ratio": float(np.min(p.damping_ratios[osc])) if osc.any() else None,
-                "frequency_hz": float(p.frequencies[0]),
-                "mode": label_mode(p, 0),
-                "near_jump": [w.state for w in jump_warnings(table, model.state_names, p.x_eq, jumps)],
-            }
-        )
-    notes = []
-    if sweep.stopped_at is not None:
-        notes.append(f"the sweep stopped at {3.6 * sweep.stopped_at:.1f} km/h: {sweep.stop_reason}")
-    crossing = [i for i in range(1, len(real)) if real[i - 1] < 0 <= real[i]]
-    crit, searched_kmh = None, [float(speeds[0]), 3.6 * float(sweep.values[-1])]
-    xtol = 0.05 / 3.6
-    if crossing:
-        i = crossing[0]
-        v = critical_value(model, "V", sweep.values[i - 1], sweep.values[i], n=2, xtol=xtol)
-        crit = critical_mode(model, v, 0.1 / 3.6)
-    elif real[0] >= 0:
-        notes.append(f"already unstable at {speeds[0]:g} km/h, the lowest speed of the sweep")
-    elif sweep.stopped_at is None and sweep.values[-1] < MAX_SPEED:
-        # no crossing in the sweep: the search extends itself above it, up to the contact model's range
-        last = float(sweep.values[-1])
-        step = float(sweep.values[-1] - sweep.values[-2]) if sweep.values.size > 1 else 25 / 3.6
-        try:
-            v = critical_value(model, "V", last, min(last + step, MAX_SPEED), n=2, xtol=xtol, extend_to=MAX_SPEED)
-            crit = critical_mode(model, v, 0.1 / 3.6)
-            notes.append(f"no crossing in the sweep; the search above it found {3.6 * v:.1f} km/h")
-            searched_kmh[1] = 3.6 * v
-        except NoCrossingError as exc:
-            notes.append(_no_crossing_note(exc, "no crossing in the sweep nor above it"))
-            searched_kmh[1] = 3.6 * exc.hi
-    warnings = jump_warnings(table, model.state_names, crit.point.x_eq, jumps) if crit else []
-    smoothed, half = None, SMOOTHING_HALF_WIDTH if args.smooth_mm is None else 1e-3 * args.smooth_mm
-    if warnings or args.smooth_mm is not None:
-        try:
-            smoothed = smoothed_linear_critical_speed(
-                model,
-                half,
-                v_min=float(speeds[0]) / 3.6,
-                v_max=float(speeds[-1]) / 3.6,
-                v_limit=MAX_SPEED,
-                tol=xtol,
-                n=max(2, min(len(speeds), 100)),
-            )
-        except NoCrossingError as exc:
-            notes.append(_no_crossing_note(exc, f"on the table smoothed over ±{1e3 * half:g} mm"))
-        except (EquilibriumError, ValueError) as exc:
-            notes.append(f"on the table smoothed over ±{1e3 * half:g} mm: {exc}")
+    half = None if args.smooth_mm is None else 1e-3 * args.smooth_mm
+    report = stability_report(model, speeds / 3.6, smooth_half_width=half)
+    crit, smoothed = report.critical, report.smoothed
     if args.plot:
         from railsim.plots import plot_stability
 
-        plot_stability(sweep, args.plot, crit)
-    wheelsets = [n for n in model.state_names if n.startswith("y_w") and n[3:].isdigit()]
-
-    def eq_mm(c) -> dict:
-        return {n: 1e3 * float(c.point.x_eq[model.state_index(n)]) for n in wheelsets}
-
-    if crit is None and not notes:
-        notes.append("no crossing in the sweep")
-    out = {
-        "aero": args.aero,
-        "contact": table.description,
-        "linear_critical_speed_kmh": 3.6 * crit.speed if crit else None,
-        "mode": crit.mode if crit else None,
-        "frequency_hz": crit.frequency_hz if crit else None,
-        "mode_shape": {k: {"amplitude": a, "phase_rad": ph} for k, (a, ph) in crit.shape.items()} if crit else None,
-        "equilibrium_mm": eq_mm(crit) if crit else None,
-        "warnings": [w.as_dict() for w in warnings],
-        "contact_jumps_mm": [1e3 * j.y for j in jumps],
-        "smoothing_half_width_mm": 1e3 * half if (warnings or args.smooth_mm is not None) else None,
-        "linear_critical_speed_smoothed_kmh": 3.6 * smoothed.speed if smoothed else None,
-        "smoothed": None
-        if smoothed is None
-        else {
-            "frequency_hz": smoothed.frequency_hz,
-            "mode": smoothed.mode,
-            "equilibrium_mm": eq_mm(smoothed),
-        },
-        "searched_kmh": searched_kmh,
-        "neutral_states": sweep.points[0].neutral,
-        "notes": notes,
-        "note": "; ".join(notes),
-        "sweep": rows,
-        "plot": args.plot,
-    }
+        plot_stability(report.sweep, args.plot, crit)
+    out = report.as_dict(plot=args.plot)
     if args.json:
         print_json(out)
         return 0
@@ -664,21 +567,23 @@ def cmd_stability(args) -> int:
             f"{crit.frequency_hz:.2f} Hz, mode {crit.mode}"
         )
     else:
+        lo, hi = out["searched_kmh"]
         print(
-            f"no linear critical speed in {searched_kmh[0]:g}..{searched_kmh[1]:.0f} km/h "
-            f"(largest real part in the sweep {real.max():.3g} 1/s)"
+            f"no linear critical speed in {lo:g}..{hi:.0f} km/h "
+            f"(largest real part in the sweep {report.max_real:.3g} 1/s)"
         )
-    for w in warnings:
+    for w in report.warnings:
         print(f"warning: {w.message()}")
     if smoothed is not None:
         ys = ", ".join(f"{v:.3f}" for v in out["smoothed"]["equilibrium_mm"].values())
         print(
-            f"linear critical speed on the contact table smoothed over ±{1e3 * half:g} mm (moving average): "
-            f"{3.6 * smoothed.speed:.1f} km/h, {smoothed.frequency_hz:.2f} Hz, mode {smoothed.mode} "
+            f"linear critical speed on the contact table smoothed over ±{out['smoothing_half_width_mm']:g} mm "
+            f"(moving average): {3.6 * smoothed.speed:.1f} km/h, {smoothed.frequency_hz:.2f} Hz, mode {smoothed.mode} "
             f"(wheelsets at {ys} mm)"
         )
-    for n in notes:
+    for n in report.notes:
         print(f"note: {n}")
+    rows = out["sweep"]
     for r in rows[:: max(1, len(rows) // 12)]:
         near = f"  (near a contact jump: {', '.join(r['near_jump'])})" if r["near_jump"] else ""
         print(f"  {r['speed_kmh']:7.1f} km/h  max Re {r['max_real']:+.4f} 1/s  {r['mode']}{near}")
