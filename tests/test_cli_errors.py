@@ -18,24 +18,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import run_main
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from railsim.cli import main
 from railsim.errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NUMERICAL, EXIT_USAGE
 
 REPO = Path(__file__).resolve().parents[1]
 RAILSIM = str(REPO / ".venv" / "bin" / "railsim")
-
-
-def run_main(capsys, *argv: str) -> tuple[int, str, str]:
-    """``railsim ARGV`` in this process: exit status, stdout, stderr (argparse's SystemExit included)."""
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:
-        rc = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def assert_one_line_failure(rc: int, err: str, status: int | None = None, fragment: str = "") -> None:

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from cli_helpers import run_main
 from conftest import REFERENCE
 
 from railsim.cli import _parser, main, parse_param_sources
@@ -43,15 +44,6 @@ VEHICLE_OPTIONS = {
 }
 RAIL_FILE = REFERENCE / "profiles" / "MBench_UIC60_v3.prr"
 WHEEL_FILE = REFERENCE / "profiles" / "MBench_S1002_v3.prw"
-
-
-def run_main(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:
-        rc = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def one_line_error(err: str) -> str:

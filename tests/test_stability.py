@@ -75,14 +75,19 @@ def test_spin_angle_is_excluded_as_structurally_neutral(wheelset):
     assert np.all(np.abs(p.eigenvalues) > 1e-6)
 
 
-def test_critical_value_finds_a_known_hopf_point(build_cache):
-    mu0 = 0.3
-    hopf = modelgen.build_ode(
+def _hopf(mu0: float):
+    """The normal form of a Hopf bifurcation at mu = mu0 with frequency omega = 2 rad/s."""
+    return modelgen.build_ode(
         "hopf_normal_form",
         ["x", "y"],
         ["(mu - mu0)*x - omega*y + x*(x^2 + y^2)", "omega*x + (mu - mu0)*y + y*(x^2 + y^2)"],
         {"mu": 0.0, "mu0": mu0, "omega": 2.0},
     )
+
+
+def test_critical_value_finds_a_known_hopf_point(build_cache):
+    mu0 = 0.3
+    hopf = _hopf(mu0)
     assert critical_value(hopf, "mu", -1.0, 1.0, x_eq=np.zeros(2), xtol=1e-12) == pytest.approx(mu0, abs=1e-6)
     sweep = eigen_sweep(hopf, "mu", np.linspace(-1, 1, 9), x_eq=np.zeros(2))
     np.testing.assert_allclose(sweep.track(0).imag, 2.0, atol=1e-12)  # tracked, frequency omega
@@ -90,12 +95,7 @@ def test_critical_value_finds_a_known_hopf_point(build_cache):
 
 def test_critical_value_extends_by_doubling(build_cache):
     mu0 = 0.3
-    hopf = modelgen.build_ode(
-        "hopf_normal_form",
-        ["x", "y"],
-        ["(mu - mu0)*x - omega*y + x*(x^2 + y^2)", "omega*x + (mu - mu0)*y + y*(x^2 + y^2)"],
-        {"mu": 0.0, "mu0": mu0, "omega": 2.0},
-    )
+    hopf = _hopf(mu0)
     x0 = np.zeros(2)
     with pytest.raises(NoCrossingError):
         critical_value(hopf, "mu", -1.0, -0.5, x_eq=x0)
