@@ -120,9 +120,15 @@ def state_label(name: str, si_unit: str | None = None) -> str:
     return f"{name} [{unit}]" if unit else name
 
 
-def _scaled(name: str, values) -> np.ndarray:
+def _scaled(name: str, values, si_unit: str | None = None) -> np.ndarray:
     """SI values of state ``name`` in its plot unit."""
-    return state_scale_and_unit(name)[0] * np.asarray(values, dtype=float)
+    return state_scale_and_unit(name, si_unit)[0] * np.asarray(values, dtype=float)
+
+
+def state_units(result) -> dict[str, str]:
+    """SI unit of every state of a result, from the model's derivation (``result.state_units``); {} when unknown."""
+    names, units = list(getattr(result, "state_names", [])), list(getattr(result, "state_units", []) or [])
+    return dict(zip(names, units)) if len(units) == len(names) else {}
 
 
 def plot_time_histories(
@@ -161,16 +167,17 @@ def plot_time_histories(
     )
     sel = result.window(window)
     near = result.window(zoom) if zoom else None
+    si = state_units(result)
     for row, name in enumerate(names):
-        y = _scaled(name, result.dof(name))
+        y = _scaled(name, result.dof(name), si.get(name))
         vname = "d" + name
         if vname in result.state_names:
-            v, vlabel = _scaled(vname, result.dof(vname)), state_label(vname)
+            v, vlabel = _scaled(vname, result.dof(vname), si.get(vname)), state_label(vname, si.get(vname))
         else:
-            _, unit = state_scale_and_unit(name)
+            _, unit = state_scale_and_unit(name, si.get(name))
             v, vlabel = np.gradient(y, result.t), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
         axes[row, 0].plot(result.t, y, lw=0.7)
-        axes[row, 0].set_ylabel(state_label(name))
+        axes[row, 0].set_ylabel(state_label(name, si.get(name)))
         if zoom:
             axes[row, 0].axvspan(result.t[near][0], result.t[-1], color="0.85", lw=0)
             axes[row, 1].plot(result.t[near], y[near], lw=0.9)
@@ -182,7 +189,7 @@ def plot_time_histories(
     if zoom:
         axes[0, 1].set_title(f"last {zoom:g} s", fontsize=9)
         axes[-1, 1].set_xlabel("t [s]")
-    units = {state_scale_and_unit(n)[1] for n in names}
+    units = {state_scale_and_unit(n, si.get(n))[1] for n in names}
     what = {"mm": "displacement", "mrad": "angle"}
     if len(units) == 1 and (unit := units.pop()):
         axes[-1, -1].set_xlabel(f"{what.get(unit, 'state')} of each row [{unit}]")
@@ -194,12 +201,15 @@ def plot_time_histories(
     return _save(fig, plt, path)
 
 
-def plot_sections(points, state_names, pairs, path: str | Path, title: str = "") -> Path:
+def plot_sections(
+    points, state_names, pairs, path: str | Path, title: str = "", units: dict[str, str] | None = None
+) -> Path:
     """Projections of Poincaré-section or stroboscopic points on pairs of states (Figs. 10 and 14).
 
     ``points`` has one row per point and one column per state of
     ``state_names`` [SI]; each axis is drawn in its state's unit
-    (:func:`state_scale_and_unit`: mm, mrad, mm/s, mrad/s).
+    (:func:`state_scale_and_unit`: mm, mrad, mm/s, mrad/s), from ``units``
+    (state name -> SI unit, e.g. :func:`state_units` of a result) where given.
     """
     plt = _pyplot()
     n = len(pairs)
@@ -210,8 +220,9 @@ def plot_sections(points, state_names, pairs, path: str | Path, title: str = "")
     for k, (a, b) in enumerate(pairs):
         ax = axes[k // cols, k % cols]
         ia, ib = state_names.index(a), state_names.index(b)
-        ax.plot(_scaled(a, pts[:, ia]), _scaled(b, pts[:, ib]), ".", ms=3)
-        ax.set(xlabel=state_label(a), ylabel=state_label(b))
+        si = units or {}
+        ax.plot(_scaled(a, pts[:, ia], si.get(a)), _scaled(b, pts[:, ib], si.get(b)), ".", ms=3)
+        ax.set(xlabel=state_label(a, si.get(a)), ylabel=state_label(b, si.get(b)))
         ax.grid(alpha=0.3)
     for k in range(n, rows * cols):
         axes[k // cols, k % cols].axis("off")
@@ -824,15 +835,16 @@ def plot_body_sections(
     ts, xs = result.stroboscopic(period, t_start)
     fig, axes = plt.subplots(2, 4, figsize=(16, 7.4))
     flat = axes.ravel()
+    si = state_units(result)
     for ax, (name, body) in zip(flat, BODY_SECTIONS):
-        y = _scaled(name, xs[:, result.state_names.index(name)])
+        y = _scaled(name, xs[:, result.state_names.index(name)], si.get(name))
         vname = "d" + name
         if vname in result.state_names:
-            v = _scaled(vname, xs[:, result.state_names.index(vname)])
+            v = _scaled(vname, xs[:, result.state_names.index(vname)], si.get(vname))
         else:
             v = _scaled(vname, np.interp(ts, result.t, np.gradient(result.dof(name), result.t)))
         ax.plot(y, v, ".", ms=3, color="k")
-        ax.set(xlabel=state_label(name), ylabel=state_label(vname), title=body)
+        ax.set(xlabel=state_label(name, si.get(name)), ylabel=state_label(vname, si.get(vname)), title=body)
         ax.grid(alpha=0.3)
     for ax in flat[len(BODY_SECTIONS) :]:
         ax.axis("off")

@@ -228,10 +228,12 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
         plot_spectra,
         plot_time_histories,
         short_note,
+        state_units,
     )
 
     d = Path(directory)
     names = result.state_names
+    si = state_units(result)
     plots = [str(plot_time_histories(result, d / "time_histories.png", window=window, zoom=ZOOM_S))]
     plots.append(str(plot_spectra({aero: result}, d / "spectrum_y_w1.png", window=window)))
     t_start = settled_start(result, window)
@@ -245,13 +247,13 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
         n = int(late.sum())
         if n:
             title = f"Poincaré section y_w1 = 0, dy_w1 < 0: {n} points from t = {t_start:g} s ({how}){short_note(n)}"
-            plots.append(str(plot_sections(xc[late], names, SECTION_PAIRS, d / "poincare.png", title)))
+            plots.append(str(plot_sections(xc[late], names, SECTION_PAIRS, d / "poincare.png", title, si)))
     if aero == "unsteady":
         period = 1.0 / model.params["f_a"]
         ts, xs = result.stroboscopic(period, t_start=t_start)
         warn_short_map(ts.size)
         title = f"stroboscopic samples every {period:g} s: {ts.size} points from t = {t_start:g} s{short_note(ts.size)}"
-        plots.append(str(plot_sections(xs, names, STROBOSCOPIC_PAIRS, d / "stroboscopic.png", title)))
+        plots.append(str(plot_sections(xs, names, STROBOSCOPIC_PAIRS, d / "stroboscopic.png", title, si)))
         plots.append(str(plot_body_sections(result, period, d / "stroboscopic_bodies.png", t_start=t_start)))
         plots += _combination_spectrum(result, model, window, d)
     return plots

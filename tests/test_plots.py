@@ -392,3 +392,30 @@ def test_root_locus_limits_rule():
     (lo, hi), (f0, f1) = root_locus_limits(sweep, [0, 1], core=1)
     assert (lo, hi) == pytest.approx((-40.0 - 42.0, 2.0 + 10.5))  # width 42 1/s, not the -1200 of the other mode
     assert (f0, f1) == pytest.approx((0.0, 1.1 * 100.0 / (2 * np.pi)))
+
+
+def test_plot_units_come_from_the_model_when_the_result_has_them(tmp_path):
+    """A state whose name says nothing (a build_ode model) is drawn in the unit its result records."""
+    import matplotlib.axes
+
+    from railsim.plots import plot_sections, state_units
+    from railsim.simulate import SimulationResult
+
+    t = np.linspace(0.0, 1.0, 101)
+    X = np.column_stack([1e-3 * np.sin(2 * np.pi * t), 1e-3 * np.cos(2 * np.pi * t)])
+    r = SimulationResult(t, X, ["lateral", "yaw"], "ok", "", state_units=["m", "rad"])
+    assert state_units(r) == {"lateral": "m", "yaw": "rad"}
+    captured = {}
+    original = matplotlib.axes.Axes.set
+
+    def spy(self, **kw):
+        captured.update({k: v for k, v in kw.items() if k in ("xlabel", "ylabel")})
+        return original(self, **kw)
+
+    matplotlib.axes.Axes.set = spy
+    try:
+        plot_sections(X, r.state_names, [("lateral", "yaw")], tmp_path / "s.png", units=state_units(r))
+    finally:
+        matplotlib.axes.Axes.set = original
+    assert captured == {"xlabel": "lateral [mm]", "ylabel": "yaw [mrad]"}
+    plot_sections(X, r.state_names, [("lateral", "yaw")], tmp_path / "t.png")  # without units: names say nothing
