@@ -53,7 +53,7 @@ class VehicleModel(CompiledODE):
             if t["kind"] == "pwl":
                 self.core.set_pwl_table(t["slot"], np.array(t["x"]), np.array(t["y"]))
         self.contact_table: ContactTable | None = None
-        self.aero = "steady"
+        self.aero = "steady" if self.has_aero else "none"
 
     # -- runtime inputs ---------------------------------------------------
     def set_contact_table(self, table: ContactTable) -> None:
@@ -65,11 +65,26 @@ class VehicleModel(CompiledODE):
             self.params["N_0"] = table.normal_load
         self.contact_table = table
 
+    @property
+    def has_aero(self) -> bool:
+        """Whether the spec has the aerodynamic switches ``k_steady`` and ``k_unsteady`` (the paper's vehicle)."""
+        return "k_steady" in self.params and "k_unsteady" in self.params
+
     def set_aero(self, mode: str) -> None:
-        """Select the aerodynamic loads: ``none``, ``steady`` or ``unsteady``."""
+        """Select the aerodynamic loads: ``none``, ``steady`` or ``unsteady``.
+
+        A vehicle whose spec has no aerodynamic loads (no ``k_steady`` and
+        ``k_unsteady``) accepts ``none`` only.
+        """
         if mode not in AERO_MODES:
             raise ValueError(f"unknown aerodynamic mode {mode!r} (use none, steady or unsteady)")
-        self.params["k_steady"], self.params["k_unsteady"] = AERO_MODES[mode]
+        if not self.has_aero:
+            if mode != "none":
+                raise ValueError(
+                    f"model {self.name!r} has no aerodynamic loads (no parameters k_steady, k_unsteady): use aero none"
+                )
+        else:
+            self.params["k_steady"], self.params["k_unsteady"] = AERO_MODES[mode]
         self.aero = mode
 
     def info(self) -> dict:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railsim.contact import table_cache
 from railsim.contact.conicity import conicity_curve
 from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.geometry import (
@@ -288,8 +289,34 @@ def _pair(
 ) -> PairResult:
     """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry.
 
-    ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.
+    ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.  Behind
+    the memo is the disk cache (:mod:`railsim.contact.table_cache`), keyed by the files' content.
     """
+    numbers = (inclination, gauge, flange_back_spacing, nominal_radius, normal_load, young_modulus, poisson)
+    key = table_cache.cache_key(
+        (wheel, rail, wheel_stamp and wheel_stamp[2], rail_stamp and rail_stamp[2], *numbers, half_range, points)
+    )
+    result = table_cache.load(key)
+    if not isinstance(result, PairResult):
+        result = _compute_pair(wheel, rail, *numbers, half_range, points)
+        table_cache.store(key, result)
+    return result
+
+
+def _compute_pair(
+    wheel: str,
+    rail: str,
+    inclination: float,
+    gauge: float,
+    flange_back_spacing: float,
+    nominal_radius: float,
+    normal_load: float,
+    young_modulus: float,
+    poisson: float,
+    half_range: float,
+    points: int,
+) -> PairResult:
+    """Solve the contact geometry of a pair and build its runtime table and conicity curve."""
     y = np.linspace(-half_range, half_range, points)
     w = load_profile(wheel, "wheel")
     r = load_profile(rail, "rail")

@@ -1,0 +1,119 @@
+"""The disk cache of wheel/rail pairs: a fresh process reuses a solved contact geometry, never a stale one."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from railsim.contact import pair as pair_module
+from railsim.contact import table_cache
+from railsim.contact.pair import profile_pair
+
+SMALL = {"points": 301, "half_range": 0.012}
+
+
+@pytest.fixture()
+def cache(tmp_path, monkeypatch):
+    """An empty private cache, and no in-process memo."""
+    monkeypatch.setenv("RAILSIM_CACHE", str(tmp_path))
+    monkeypatch.delenv(table_cache.SWITCH, raising=False)
+    pair_module._pair.cache_clear()
+    yield tmp_path / "contact"
+    pair_module._pair.cache_clear()
+
+
+def _count_computations(monkeypatch) -> list:
+    calls = []
+    compute = pair_module._compute_pair
+
+    def counted(*args):
+        calls.append(args)
+        return compute(*args)
+
+    monkeypatch.setattr(pair_module, "_compute_pair", counted)
+    return calls
+
+
+def _same_table(a, b) -> None:
+    assert a.table.description == b.table.description
+    np.testing.assert_array_equal(a.table.y, b.table.y)
+    for name, values in a.table.channels.items():
+        np.testing.assert_array_equal(values, b.table.channels[name])
+    assert a.conicity == b.conicity
+
+
+def test_a_solved_pair_is_read_back_from_disk_without_solving_again(cache, monkeypatch):
+    calls = _count_computations(monkeypatch)
+    first = profile_pair("S1002", "60E1", **SMALL)
+    assert len(calls) == 1 and len(list(cache.glob("*.pickle"))) == 1
+    pair_module._pair.cache_clear()  # as in a fresh process
+    second = profile_pair("S1002", "60E1", **SMALL)
+    assert len(calls) == 1
+    _same_table(first, second)
+
+
+def test_a_fresh_process_reads_the_stored_pair(cache):
+    first = profile_pair("S1002", "60E1", **SMALL)
+    code = (
+        "import pickle, sys\n"
+        "from railsim.contact import pair\n"
+        "def refuse(*a): raise SystemExit('solved again')\n"
+        "pair._compute_pair = refuse\n"
+        f"r = pair.profile_pair('S1002', '60E1', points={SMALL['points']}, half_range={SMALL['half_range']})\n"
+        "sys.stdout.buffer.write(pickle.dumps((r.table.y, r.table.channels, r.conicity)))\n"
+    )
+    import os
+    import pickle
+
+    env = dict(os.environ, RAILSIM_CACHE=str(cache.parent))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, check=True).stdout
+    y, channels, conicity = pickle.loads(out)
+    np.testing.assert_array_equal(y, first.table.y)
+    for name, values in first.table.channels.items():
+        np.testing.assert_array_equal(channels[name], values)
+    assert conicity == first.conicity
+
+
+def test_every_argument_is_part_of_the_key(cache, monkeypatch):
+    calls = _count_computations(monkeypatch)
+    profile_pair("S1002", "60E1", **SMALL)
+    profile_pair("S1002", "60E1", inclination=1 / 20, **SMALL)
+    profile_pair("S1002", "60E1", normal_load=60e3, **SMALL)
+    profile_pair("S1002", "60E1", gauge=1.437, **SMALL)
+    assert len(calls) == 4 and len(list(cache.glob("*.pickle"))) == 4
+
+
+def test_an_edited_profile_file_is_solved_again(cache, monkeypatch, tmp_path):
+    from railsim.contact.standard_profiles import s1002
+
+    wheel = s1002()
+    path = tmp_path / "wheel.txt"
+    np.savetxt(path, np.column_stack([1e3 * wheel.s, 1e3 * wheel.height]))
+    calls = _count_computations(monkeypatch)
+    a = profile_pair(str(path), "60E1", **SMALL)
+    pair_module._pair.cache_clear()
+    np.savetxt(path, np.column_stack([1e3 * wheel.s, 1e3 * wheel.height + 0.02 * np.sin(40 * wheel.s)]))
+    b = profile_pair(str(path), "60E1", **SMALL)
+    assert len(calls) == 2
+    assert not np.array_equal(a.table.channels["r_L"], b.table.channels["r_L"])
+
+
+def test_a_damaged_entry_is_replaced(cache, monkeypatch):
+    first = profile_pair("S1002", "60E1", **SMALL)
+    (entry,) = cache.glob("*.pickle")
+    entry.write_bytes(entry.read_bytes()[:1000])
+    pair_module._pair.cache_clear()
+    calls = _count_computations(monkeypatch)
+    again = profile_pair("S1002", "60E1", **SMALL)
+    assert len(calls) == 1
+    _same_table(first, again)
+    assert entry.stat().st_size > 1000
+
+
+def test_the_cache_can_be_turned_off(cache, monkeypatch):
+    monkeypatch.setenv(table_cache.SWITCH, "0")
+    profile_pair("S1002", "60E1", **SMALL)
+    assert not cache.exists() or not list(cache.iterdir())
