@@ -20,26 +20,18 @@ Figures (value | baseline):
    the same 20 speeds each simulated 20 s from the equilibrium with the
    bogie-wide disturbance (no continuation from speed to speed).
 
-Each function returns plain dicts with the fields of ``run.Row`` and
-``run.Check``.
+:func:`bench_periodic` appends :class:`harness.Row` figures and
+:class:`harness.Check` checks to the lists it is given.
 """
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from harness import Check, Row, Settings, log, timed
+
+from railsim.finite_differences import central_difference_jacobian
 
 V_CASE = 550 / 3.6
-
-
-def _timed(fn, repeats: int = 1):
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def _scaled_error(M, M_ref, scale) -> float:
@@ -48,18 +40,19 @@ def _scaled_error(M, M_ref, scale) -> float:
     return float(np.max(np.abs(S - S_ref)) / np.max(np.abs(S_ref)))
 
 
-def _central_fd(flow, x0, T, scale, step):
-    n = x0.size
-    M = np.eye(n)
-    for j in flow.keep:
-        h = step * scale[j]
-        e = np.zeros(n)
-        e[j] = h
-        M[:, j] = (flow.final_state(x0 + e, 0.0, T) - flow.final_state(x0 - e, 0.0, T)) / (2 * h)
+def _central_fd(flow, x0: np.ndarray, T: float, scale: np.ndarray, step: float) -> np.ndarray:
+    """Monodromy matrix by central differences of the flow over [0, T], step ``step`` × ``scale``.
+
+    The columns of the neutral directions (``flow.keep`` lacks them) are those of the identity.
+    """
+    M = np.eye(x0.size)
+    M[:, flow.keep] = central_difference_jacobian(
+        lambda t, x: flow.final_state(x, t, T), 0.0, x0, step * scale, columns=flow.keep
+    )
     return M
 
 
-def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
+def bench_periodic(settings: Settings, rows: list[Row], checks: list[Check]) -> None:
     """Rows and checks of the periodic-orbit benchmarks (see the module docstring)."""
     import railsim
     from railsim import critical
@@ -67,8 +60,7 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
     from railsim.analysis.flow import TangentFlow
     from railsim.equilibrium import equilibrium, initial_state
 
-    rows: list[dict] = []
-    checks: list[dict] = []
+    quick = settings.quick
     log("periodic orbits: the 550 km/h wheelset cycle of S1002/60E1 (no aerodynamic loads)")
     model = railsim.load_vehicle(aero="none", V=V_CASE)
     sim = railsim.simulate(model, t_end=12.0, x0=initial_state(model), dt=1e-4, output_dt=1e-3)
@@ -79,12 +71,12 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
 
     # 1. monodromy, RK4
     rk4 = TangentFlow(model, method="rk4", dt=1e-4)
-    t_var, fl = _timed(lambda: rk4(x0, 0.0, T), 1 if quick else 3)
-    t_fd, M_fd = _timed(lambda: _central_fd(rk4, x0, T, scale, 1e-6))
+    t_var, fl = timed(lambda: rk4(x0, 0.0, T), 1 if quick else 3)
+    t_fd, M_fd = timed(lambda: _central_fd(rk4, x0, T, scale, 1e-6))
     t_fwd = t_fd / 2 * (len(rk4.keep) + 1) / len(rk4.keep)
     err = _scaled_error(fl.M, M_fd, scale)
     rows.append(
-        dict(
+        Row(
             figure="Monodromy matrix, 58 directions, RK4 (vehicle)",
             value=t_var,
             unit="s",
@@ -99,7 +91,7 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
         )
     )
     checks.append(
-        dict(
+        Check(
             name="Monodromy (RK4): variational vs central FD",
             value=err,
             tolerance=1e-5,
@@ -110,12 +102,12 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
 
     # 2. monodromy, DOPRI5
     dp = TangentFlow(model, rtol=1e-12)
-    t_var_dp, fl_dp = _timed(lambda: dp(x0, 0.0, T))
+    t_var_dp, fl_dp = timed(lambda: dp(x0, 0.0, T))
     fd_dp = TangentFlow(model, rtol=1e-13, atol=1e-17)
-    t_fd_dp, M_fd_dp = _timed(lambda: _central_fd(fd_dp, x0, T, scale, 1e-4))
+    t_fd_dp, M_fd_dp = timed(lambda: _central_fd(fd_dp, x0, T, scale, 1e-4))
     err_dp = _scaled_error(fl_dp.M, M_fd_dp, scale)
     rows.append(
-        dict(
+        Row(
             figure="Monodromy matrix, 58 directions, DOPRI5 (vehicle)",
             value=t_var_dp,
             unit="s",
@@ -128,7 +120,7 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
         )
     )
     checks.append(
-        dict(
+        Check(
             name="Monodromy (DOPRI5): variational vs central FD",
             value=err_dp,
             tolerance=1e-5,
@@ -139,12 +131,12 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
 
     # 3. nonlinear critical speed by shooting, beside path following
     log("periodic orbits: nonlinear critical speed by shooting and by path following")
-    t_shoot, shoot = _timed(lambda: critical.shooting(model, cycle, V_CASE, 250 / 3.6, period=T))
+    t_shoot, shoot = timed(lambda: critical.shooting(model, cycle, V_CASE, 250 / 3.6, period=T))
     speeds = np.arange(550, 299, -25) / 3.6
-    t_path, path = _timed(lambda: critical.path_following(model, cycle, speeds))
+    t_path, path = timed(lambda: critical.path_following(model, cycle, speeds))
     model.params["V"] = V_CASE
     rows.append(
-        dict(
+        Row(
             figure="Nonlinear critical speed by shooting (vehicle)",
             value=t_shoot,
             unit="s",
@@ -158,7 +150,7 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
         )
     )
     checks.append(
-        dict(
+        Check(
             name="Fold: shooting vs path following",
             value=abs(shoot.speed / path.speed - 1),
             tolerance=0.01,
@@ -170,7 +162,7 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
     # 4. a Fig. 8 diagram by path following
     log("periodic orbits: Fig. 8 by path following, 20 speeds")
     fig8 = np.linspace(550, 360, 20) / 3.6
-    t_fig8, diagram = _timed(lambda: critical.path_following(model, cycle, fig8, refine=None))
+    t_fig8, diagram = timed(lambda: critical.path_following(model, cycle, fig8, refine=None))
 
     def independent():
         out = []
@@ -180,10 +172,10 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
             out.append(railsim.simulate(model, t_end=20.0, x0=x, dt=1e-4, output_dt=1e-2))
         return out
 
-    t_indep, _ = _timed(independent) if not quick else (None, None)
+    t_indep, _ = timed(independent) if not quick else (None, None)
     model.params["V"] = V_CASE
     rows.append(
-        dict(
+        Row(
             figure="Fig. 8 by path following, 20 speeds (vehicle)",
             value=t_fig8,
             unit="s",
@@ -196,4 +188,3 @@ def bench_periodic(quick: bool, log) -> tuple[list[dict], list[dict]]:
             + ("; baseline skipped (--quick)" if quick else ""),
         )
     )
-    return rows, checks

@@ -17,10 +17,11 @@ default a temporary directory).
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
+
+from harness import write_json
 
 
 def main() -> int:
@@ -83,8 +84,7 @@ def main() -> int:
         "out": str(base),
     }
     dest = Path(__file__).with_name("results") / "study.json"
-    dest.parent.mkdir(exist_ok=True)
-    dest.write_text(json.dumps(result, indent=1) + "\n")
+    write_json(dest, result)
     print(f"wrote {dest}; cases in {base}")
     return 0
 

@@ -17,19 +17,22 @@ Figures (value | baseline):
 
 Check: the full spectrum's sum against the time mean of tr J (Liouville).
 
-Each function returns plain dicts with the fields of ``run.Row`` and ``run.Check``.
+:func:`bench_unsteady` appends :class:`harness.Row` figures and :class:`harness.Check` checks to the lists
+it is given.
 """
 
 from __future__ import annotations
 
 import time
 
+from harness import Check, Row, Settings, log
+
 V_CASE = 550 / 3.6
 
 
-def _rate_row(figure: str, rate: float, plain: float, target: float, note: str) -> dict:
+def _rate_row(figure: str, rate: float, plain: float, target: float, note: str) -> Row:
     """A row of simulated seconds per wall second beside the plain C RK4 of the state."""
-    return dict(
+    return Row(
         figure=figure,
         value=rate,
         unit="sim s / wall s",
@@ -42,7 +45,7 @@ def _rate_row(figure: str, rate: float, plain: float, target: float, note: str) 
     )
 
 
-def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
+def bench_unsteady(settings: Settings, rows: list[Row], checks: list[Check]) -> None:
     """Rows and checks of the unsteady-load benchmarks (see the module docstring)."""
     import railsim
     from railsim.analysis.lyapunov import lyapunov_spectrum, trace_mean
@@ -50,8 +53,7 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     from railsim.equilibrium import initial_state
     from railsim.unsteady import unsteady_critical_speed
 
-    rows: list[dict] = []
-    checks: list[dict] = []
+    quick = settings.quick
     log("unsteady loads: Lyapunov exponents and the unsteady critical speed at 550 km/h")
     model = railsim.load_vehicle(aero="unsteady", V=V_CASE)
     _, X, _ = model.core.rk4(0.0, initial_state(model), 1e-4, 50_000, 50_000)
@@ -89,7 +91,7 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     expected = trace_mean(model, x, t0=0.0, t1=full_span, dt=1e-4)
     rel = abs(full.sum - expected) / abs(expected)
     checks.append(
-        dict(
+        Check(
             name="Lyapunov: full spectrum sum vs time mean of tr J (Liouville)",
             value=rel,
             tolerance=1e-3,
@@ -108,7 +110,7 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
     u = "–" if crit.speed is None else f"{3.6 * crit.speed:.1f}"
     s = "–" if st.speed is None else f"{3.6 * st.speed:.1f}"
     rows.append(
-        dict(
+        Row(
             figure="Unsteady critical speed (vehicle)",
             value=t_crit,
             unit="s",
@@ -120,4 +122,3 @@ def bench_unsteady(quick: bool, log) -> tuple[list[dict], list[dict]]:
             note=f"unsteady {u} km/h (bracket 0.5 km/h, both ends confirmed), steady {s} km/h",
         )
     )
-    return rows, checks

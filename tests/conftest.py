@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -40,17 +39,3 @@ def vehicle():
     import railsim
 
     return railsim.load_vehicle(aero="none")
-
-
-def central_jacobian(f, t: float, x: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """Richardson-extrapolated central differences (fourth order) of f(t, x)."""
-    n = x.size
-    J = np.empty((f(t, x).size, n))
-    for j in range(n):
-        h = steps[j]
-        e = np.zeros(n)
-        e[j] = h
-        d1 = (f(t, x + e) - f(t, x - e)) / (2 * h)
-        d2 = (f(t, x + 2 * e) - f(t, x - 2 * e)) / (4 * h)
-        J[:, j] = (4 * d1 - d2) / 3
-    return J

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import central_jacobian
 
 import railsim
+from railsim.finite_differences import central_difference_jacobian, richardson_jacobian
 
 WHEELSET_DOFS = ("y", "psi", "beta")
 BODY_DOFS = ("y", "z", "phi", "beta", "psi")
@@ -57,7 +57,7 @@ def _steps(x: np.ndarray) -> np.ndarray:
 
 def _assert_jacobian(model, t: float, x: np.ndarray) -> None:
     J = model.jacobian(t, x)
-    J_fd = central_jacobian(model.rhs, t, x, _steps(x))
+    J_fd = richardson_jacobian(model.rhs, t, x, _steps(x))
     scale = np.maximum(np.abs(J).max(axis=1, keepdims=True), 1e-12)
     rel = np.abs(J - J_fd) / scale
     i, j = np.unravel_index(rel.argmax(), rel.shape)
@@ -115,6 +115,8 @@ def _typical_sizes(model) -> np.ndarray:
 def fd_jacobian_with_noise(model, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Central differences of ``model.rhs`` and an estimate of their rounding noise, both shape (n, n).
 
+    The differences are :func:`railsim.finite_differences.central_difference_jacobian`'s.
+
     The step of column j is h_j = FD_STEP max(|x_j|, typical size).  The noise
     of row i is read off the second differences f(x + h e_j) + f(x - h e_j)
     - 2 f(x): for a smooth f they are h² f'', some 1e-7 of the differences
@@ -125,17 +127,9 @@ def fd_jacobian_with_noise(model, t: float, x: np.ndarray) -> tuple[np.ndarray, 
     least eps |f_i| and eps sum_k |FD_ik x_k|, the rounding of the row's
     linear terms), divided by 2 h_j, is the noise of entry (i, j).
     """
-    n = model.n_states
     h = FD_STEP * np.maximum(np.abs(x), _typical_sizes(model))
-    f0 = model.rhs(t, x)
-    fd = np.empty((n, n))
-    rounding = np.finfo(float).eps * np.abs(f0)
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = h[j]
-        fp, fm = model.rhs(t, x + e), model.rhs(t, x - e)
-        fd[:, j] = (fp - fm) / (2 * h[j])
-        rounding = np.maximum(rounding, np.abs(fp + fm - 2 * f0))
+    fd, second = central_difference_jacobian(model.rhs, t, x, h, second_differences=True)
+    rounding = np.maximum(np.finfo(float).eps * np.abs(model.rhs(t, x)), np.abs(second).max(axis=1))
     # a row linear in x can round symmetrically (zero second differences): then the rounding of its
     # terms J_ik x_k, about eps sum_k |J_ik x_k|, bounds the noise
     rounding = np.maximum(rounding, np.finfo(float).eps * (np.abs(fd) @ np.abs(x)))

@@ -1,0 +1,124 @@
+"""The reference implementations the compiled vehicle is timed and checked against, and the comparison.
+
+- :func:`lambdify_baseline`: the same equations through ``sympy.lambdify``
+  (:class:`modelgen.numeric.LambdifiedSystem`), the baseline of the RHS
+  calls and of the code generation.
+- :func:`fd_jacobian`: central finite differences of the compiled RHS in
+  Python (2 RHS calls per column), the baseline of the Jacobian.
+- :func:`python_rk4`: a Python RK4 loop calling the compiled RHS, the
+  baseline of the C RK4 loop.
+- :func:`max_rel_diff`: how far a figure's result is from its baseline's.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from railsim.finite_differences import central_difference_jacobian
+
+
+def lambdify_baseline(model):
+    """Derive the default vehicle spec and lambdify it with the tables of ``model``.
+
+    Parameters
+    ----------
+    model : railsim.vehicle.VehicleModel
+        The loaded vehicle; its contact table is given to the lambdified system.
+
+    Returns
+    -------
+    (modelgen.numeric.LambdifiedSystem, float)
+        The lambdified system and its set-up time (spec, derive, lambdify) [s].
+    """
+    from modelgen.derive import derive
+    from modelgen.numeric import LambdifiedSystem, RuntimeTables
+    from modelgen.spec import load_spec
+    from modelgen.vehicle import DEFAULT_SPEC
+
+    t0 = time.perf_counter()
+    spec = load_spec(DEFAULT_SPEC)
+    system = derive(spec).system()
+    tab = model.contact_table
+    tables = RuntimeTables(
+        [(tab.y[0], tab.dy, tab.cubic_coefficients())],
+        [(np.array(t.x), np.array(t.y)) for t in spec.tables.values() if t.kind == "pwl"],
+    )
+    lam = LambdifiedSystem(system, tables)
+    return lam, time.perf_counter() - t0
+
+
+def fd_jacobian(rhs: Callable, t: float, x: np.ndarray, rel_step: float = 6e-6) -> np.ndarray:
+    """Central finite-difference Jacobian of ``rhs`` at (t, x): two RHS calls per column.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, x) -> ndarray``.
+    t : float
+        Time [s].
+    x : numpy.ndarray
+        State (not modified).
+    rel_step : float
+        Step relative to max(1, |x_j|) (about the cube root of the machine epsilon).
+
+    Returns
+    -------
+    numpy.ndarray
+        df/dx, shape (n, n), by :func:`railsim.finite_differences.central_difference_jacobian`.
+    """
+    return central_difference_jacobian(rhs, t, x, rel_step * np.maximum(1.0, np.abs(x)))
+
+
+def python_rk4(rhs: Callable, t0: float, x0: np.ndarray, dt: float, nsteps: int) -> np.ndarray:
+    """Classical RK4 in a Python loop, with the arithmetic of the C loop ``rt_rk4``.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, x) -> ndarray``.
+    t0 : float
+        Initial time [s].
+    x0 : numpy.ndarray
+        Initial state.
+    dt : float
+        Step [s].
+    nsteps : int
+        Number of steps.
+
+    Returns
+    -------
+    numpy.ndarray
+        The state after ``nsteps`` steps.
+    """
+    x = np.array(x0, dtype=float)
+    half = 0.5 * dt
+    sixth = dt / 6.0
+    for step in range(nsteps):
+        t = t0 + step * dt
+        k1 = rhs(t, x)
+        k2 = rhs(t + half, x + half * k1)
+        k3 = rhs(t + half, x + half * k2)
+        k4 = rhs(t + dt, x + dt * k3)
+        x = x + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def max_rel_diff(a: np.ndarray, ref: np.ndarray, floor: float = 1e-9) -> tuple[float, float]:
+    """Largest relative difference of ``a`` from ``ref``.
+
+    Returns
+    -------
+    elementwise : float
+        max |a - ref| / |ref| over the entries with |ref| > floor · max|ref|
+        (smaller entries are round-off of cancelling terms).
+    normwise : float
+        max |a - ref| / max |ref|.
+    """
+    scale = float(np.max(np.abs(ref))) or 1.0
+    diff = np.abs(a - ref)
+    big = np.abs(ref) > floor * scale
+    elementwise = float(np.max(diff[big] / np.abs(ref[big]))) if big.any() else 0.0
+    return elementwise, float(np.max(diff)) / scale
