@@ -12,10 +12,12 @@ import json
 
 import numpy as np
 import pytest
+from cli_helpers import run_main
 
 import railsim
-from railsim.cli import main
+import railsim.stability
 from railsim.contact.tables import ContactTable, conical_table
+from railsim.equilibrium import EquilibriumError
 from railsim.linearisation import (
     SMOOTHING_HALF_WIDTH,
     jump_warnings,
@@ -71,14 +73,14 @@ def test_jump_warning_within_one_interval_only(steady):
     x = np.zeros(steady.n_states)
     i4 = steady.state_index("y_w4")
     x[i4] = 0.2001e-3
-    (w,) = jump_warnings(table, steady.state_names, x)
+    (w,) = jump_warnings(table, steady, x)
     assert (w.wheelset, w.state) == (4, "y_w4") and w.jump.y == pytest.approx(0.205e-3, abs=1e-9)
     d = w.as_dict()
     assert d["y_mm"] == pytest.approx(0.2001) and d["jump_mm"] == pytest.approx(0.205, abs=1e-6)
     x[i4] = 0.185e-3  # two intervals below the jump
-    assert jump_warnings(table, steady.state_names, x) == []
+    assert jump_warnings(table, steady, x) == []
     x[steady.state_index("y_w1")] = -0.215e-3  # one interval beyond the jump on the other side
-    assert [w.wheelset for w in jump_warnings(table, steady.state_names, x)] == [1]
+    assert [w.wheelset for w in jump_warnings(table, steady, x)] == [1]
 
 
 def test_smoothed_linearisation_restores_the_table(steady):
@@ -92,12 +94,6 @@ def test_smoothed_linearisation_restores_the_table(steady):
     assert 3.6 * crit.speed > 380  # off the jump: far above the raw 321.5 km/h
 
 
-def run_main(capsys, *argv: str) -> tuple[int, str, str]:
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
 def test_stability_command_warns_and_offers_the_smoothed_linearisation(capsys, steady):
     rc, out, err = run_main(capsys, "stability", "--aero", "steady", "--json")
     assert rc == 0, err
@@ -109,15 +105,36 @@ def test_stability_command_warns_and_offers_the_smoothed_linearisation(capsys, s
     assert d["smoothing_half_width_mm"] == 0.5
     assert d["linear_critical_speed_smoothed_kmh"] == pytest.approx(411.5, abs=2.0)
     assert d["smoothed"]["equilibrium_mm"]["y_w4"] < 0.15  # smoothed, wheelset 4 is off the jump
-    # the sweep's early stop is a note in km/h, printed in the human output too
-    assert any(n.startswith("the sweep stopped at 1500.0 km/h") for n in d["notes"]), d["notes"]
-    assert "V = 416" not in json.dumps(d["notes"])
     assert "y_w4" in next(row for row in d["sweep"] if row["speed_kmh"] == 400.0)["near_jump"]
     rc, text, err = run_main(capsys, "stability", "--aero", "steady")
     lines = text.splitlines()
     assert lines[1].startswith("warning: wheelset 4 is linearised at y = 0.200 mm")
     assert "smoothed over ±0.5 mm" in lines[2] and "411." in lines[2]
-    assert any(ln.startswith("note: the sweep stopped at 1500.0 km/h") for ln in lines)
+
+
+def test_a_sweep_that_loses_its_equilibrium_stops_with_a_note_in_km_h(capsys, monkeypatch):
+    """Whether and where the equilibrium is lost at extreme speeds depends on the solver's release
+    (SciPy 1.17 finds one at 1500 km/h where an earlier one did not), so the loss is made here: every
+    equilibrium from 500 km/h on fails.  The note says where in km/h (not V in m/s), in the JSON and
+    in the human output."""
+    at = railsim.stability._Linearisation.at
+
+    def failing_at(self, value):
+        if value >= 500 / 3.6 - 1e-9:
+            raise EquilibriumError("equilibrium: no method converged (made to fail by the test)")
+        return at(self, value)
+
+    monkeypatch.setattr(railsim.stability._Linearisation, "at", failing_at)
+    rc, out, err = run_main(capsys, "stability", "--aero", "none", "--speeds", "300:700:50", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert [row["speed_kmh"] for row in d["sweep"]] == [300.0, 350.0, 400.0, 450.0]
+    (note,) = [n for n in d["notes"] if n.startswith("the sweep stopped at")]
+    assert note.startswith("the sweep stopped at 500.0 km/h: equilibrium: no method converged"), note
+    assert "V = 138" not in json.dumps(d["notes"])
+    rc, text, err = run_main(capsys, "stability", "--aero", "none", "--speeds", "300:700:50")
+    assert rc == 0, err
+    assert any(ln.startswith("note: the sweep stopped at 500.0 km/h") for ln in text.splitlines()), text
 
 
 def test_no_warning_for_the_centred_vehicle_and_the_search_extends_above_the_sweep(capsys):

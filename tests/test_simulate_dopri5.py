@@ -94,9 +94,14 @@ def test_chunks_continue_the_step_control_on_the_oscillator(oscillator, out_dt):
 def test_chunks_continue_the_step_control_on_the_vehicle():
     """300 km/h, unsteady loads, 3 mm on wheelset 1, 2 s at rtol 1e-8: one call against 0.1 s chunks.
 
-    Measured: end states 3.2e-6 apart (relative to each state's range),
-    against the single call's error of 2.8e-5 (from an rtol 1e-11 run);
-    20996 against 21183 RHS calls (9.8 per boundary; restarting: 21 per boundary).
+    Measured on two machines: end states 3.2e-6 and 1.4e-5 apart (relative
+    to each state's range), against the single call's error of 2.8e-5 and
+    2.3e-5 (from an rtol 1e-11 run).  The contact tables make the step
+    sequence noisy (9 % of the steps rejected), so any change of it moves
+    the end state by a fraction of the method error that depends on the
+    machine's round-off; what chunking must not do is add error beyond the
+    method's or pay for a restarted controller: 20996 against 21183 RHS
+    calls (9.8 per boundary; restarting: 21 per boundary).
     """
     model = railsim.load_vehicle(aero="unsteady", V=300 / 3.6)
     x0 = initial_state(model)
@@ -110,7 +115,8 @@ def test_chunks_continue_the_step_control_on_the_vehicle():
     scale = np.abs(ref.x).max(axis=0) + 1e-12
     error = (np.abs(whole.x[-1] - ref.x[-1]) / scale).max()
     gap = (np.abs(chunked.x[-1] - whole.x[-1]) / scale).max()
-    assert gap < 0.25 * error  # measured 0.11 of it
+    assert gap < error  # measured 0.11 and 0.64 of it
+    assert (np.abs(chunked.x[-1] - ref.x[-1]) / scale).max() < 2.0 * error  # measured 1.35
     # per boundary: the first-stage call, the landing step and at most one rejected attempt (1 + 6 + 6)
     assert rhs_calls(chunked) - rhs_calls(whole) <= 13 * 19
 

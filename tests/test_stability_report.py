@@ -75,11 +75,15 @@ def test_steady_crosswind_warns_on_wheelset_4_and_reports_the_smoothed_speed(ste
     assert r.smoothing_half_width == 0.5e-3
     assert 3.6 * r.smoothed.speed == pytest.approx(411.5, abs=0.1)
     assert r.smoothed_equilibrium["y_w4"] < 0.15e-3  # smoothed, wheelset 4 is off the jump
-    # the sweep loses its equilibrium at 1500 km/h: a note in km/h, and the search ends at the last point
-    assert r.sweep.stopped_at == pytest.approx(1500 / 3.6)
-    (note,) = r.notes
-    assert note.startswith("the sweep stopped at 1500.0 km/h: equilibrium:")
-    assert r.searched[1] == pytest.approx(1475 / 3.6)
+    # Whether the equilibrium is found at 1500 km/h depends on the solver's release (SciPy 1.17 finds it,
+    # an earlier one did not; the note itself is tested in test_linearisation): either way the search ends
+    # at the last point swept, and a stop is a note in km/h.
+    assert r.searched[1] == pytest.approx(r.sweep.values[-1])
+    if r.sweep.stopped_at is None:
+        assert r.notes == [] and r.sweep.values[-1] == pytest.approx(1500 / 3.6)
+    else:
+        (note,) = r.notes
+        assert note.startswith(f"the sweep stopped at {3.6 * r.sweep.stopped_at:.1f} km/h: equilibrium:")
     # the sweep rows name the wheelsets near a jump: none at 300 km/h, wheelset 4 at 400 km/h
     near = dict(zip(np.round(3.6 * r.sweep.values, 6), r.near_jump, strict=True))
     assert near[300.0] == [] and "y_w4" in near[400.0]
@@ -172,7 +176,8 @@ def test_as_dict_is_the_commands_json(capsys, steady_report):
     assert d["aero"] == "steady" and d["contact"] == "S1002/60E1 1:40" and d["plot"] is None
     assert d["linear_critical_speed_kmh"] == 3.6 * steady_report.critical.speed  # km/h where the key says so
     assert d["equilibrium_mm"]["y_w4"] == 1e3 * steady_report.equilibrium["y_w4"]
-    assert d["searched_kmh"] == [100.0, 1475.0] and d["smoothing_half_width_mm"] == 0.5
+    assert d["searched_kmh"] == pytest.approx([100.0, 3.6 * steady_report.searched[1]])
+    assert d["smoothing_half_width_mm"] == 0.5
     assert len(d["sweep"]) == len(steady_report.sweep.values) and d["sweep"][0]["speed_kmh"] == 100.0
     # the command prints exactly this object, to the last bit
     assert main(["stability", "--aero", "steady", "--json"]) == 0
