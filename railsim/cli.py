@@ -398,10 +398,10 @@ def cmd_simulate(args) -> int:
     import numpy as np
 
     from railsim.equilibrium import initial_state
-    from railsim.plots import LATERAL
     from railsim.safety import safety_quotients
-    from railsim.simulate import METHODS, POINCARE_SECTION, default_output_dt, simulate
+    from railsim.simulate import METHODS, POINCARE_SECTION, Event, default_output_dt, simulate
     from railsim.simulation_plots import poincare_crossings, write_simulation_plots
+    from railsim.state_roles import lateral_displacements, wheelset_lateral
 
     _check_speed("--speed", args.speed)
     if args.method not in METHODS:
@@ -421,7 +421,8 @@ def cmd_simulate(args) -> int:
     model = _load(args)
     model.params["V"] = args.speed / 3.6
     x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
-    events = [POINCARE_SECTION] if args.method == "dopri5" else None
+    lead = wheelset_lateral(model)[0]  # y_w1 of the paper vehicle
+    events = [Event(lead, POINCARE_SECTION.value, POINCARE_SECTION.direction)] if args.method == "dopri5" else None
     res = simulate(
         model,
         t_end=args.t_end,
@@ -451,9 +452,12 @@ def cmd_simulate(args) -> int:
     window = args.window if args.window else min(5.0, 0.5 * (res.t[-1] - res.t[0]))
     if not window > 0:
         raise UsageError(f"--window must be positive, got {window:g}")
-    amplitudes = {n: 1e3 * res.amplitude(n, window) for n in LATERAL}
-    freq = res.dominant_frequency("y_w1", window) if res.t.size > 8 else float("nan")
-    safety = safety_quotients(res, window=window)
+    amplitudes = {n: 1e3 * res.amplitude(n, window) for n in lateral_displacements(model)}
+    freq = res.dominant_frequency(lead, window) if res.t.size > 8 else float("nan")
+    try:
+        safety = safety_quotients(res, window=window)
+    except ValueError as exc:  # a vehicle without wheel channels or without a car body on two bogies
+        safety, safety_note = None, str(exc)
     if args.out:
         res.save(args.out, **storage)
     plots = write_simulation_plots(res, model, aero=args.aero, window=window, directory=args.plot) if args.plot else []
@@ -469,9 +473,9 @@ def cmd_simulate(args) -> int:
         "window_s": window,
         "amplitudes_mm": amplitudes,
         "dominant_frequency_hz": freq,
-        "poincare_points": int(res.event_t.size) if res.event_t.size else int(poincare_crossings(res)[0].size),
+        "poincare_points": int(res.event_t.size) if res.event_t.size else int(poincare_crossings(res, lead)[0].size),
         "output_dt_s": output_dt,
-        "safety": safety.as_dict(),
+        "safety": safety.as_dict() if safety else None,
         "out": args.out,
         "plots": plots,
     }
@@ -486,11 +490,14 @@ def cmd_simulate(args) -> int:
             + ", ".join(f"{n} {a:.3f}" for n, a in amplitudes.items())
         )
         print(
-            f"dominant frequency of y_w1: {freq:.3f} Hz; {summary['simulated_s']:g} s simulated in {res.wall_s:.2f} s"
+            f"dominant frequency of {lead}: {freq:.3f} Hz; {summary['simulated_s']:g} s simulated in {res.wall_s:.2f} s"
         )
-        print(f"running safety over the last {window:g} s (2 m sliding mean):")
-        for line in safety.lines():
-            print(f"  {line}")
+        if safety:
+            print(f"running safety over the last {window:g} s (2 m sliding mean):")
+            for line in safety.lines():
+                print(f"  {line}")
+        else:
+            print(f"running safety: not assessed ({safety_note})")
         if args.outputs:
             top = sorted(summary["max_outputs"].items(), key=lambda kv: -(kv[1] or 0.0))
             forces = [f"{k} {v / 1e3:.2f} kN" for k, v in top if k.startswith(("Q_", "Y_", "sumY_"))][:4]
@@ -765,7 +772,9 @@ def cmd_critical_speed(args) -> int:
         for b, results in res.branches:
             curves += branch_curves(results.get("path"), results.get("shooting"), b.name)
         marks = [(res.speed, "nonlinear")] if res.speed else []
-        plot_bifurcation(curves, args.plot, marks=marks, title=f"{out['contact']}, {args.aero} aerodynamic loads")
+        plot_bifurcation(
+            curves, args.plot, states=model, marks=marks, title=f"{out['contact']}, {args.aero} aerodynamic loads"
+        )
     if args.json:
         print_json(out)
         return 0
@@ -840,6 +849,7 @@ def cmd_bifurcation(args) -> int:
         plot_bifurcation(
             curves,
             args.plot,
+            states=model,
             equilibrium=(diag.speeds, diag.equilibrium_stable),
             marks=marks,
             title=f"{out['contact']}, {args.aero} aerodynamic loads",

@@ -13,17 +13,18 @@ import numpy as np
 from railsim.cli import UsageError, _check_speed, _cycle_json, _kmh, _load, _mm, check_disturbance, print_json
 from railsim.limits import check_steps
 from railsim.output_paths import PLOT_SUFFIXES, check_output_file
-from railsim.plots import LATERAL
+from railsim.state_roles import lateral_displacements
 
 
-def _response_json(cls) -> dict | None:
+def _response_json(cls, names) -> dict | None:
+    """A classification of :func:`railsim.unsteady.response_at` whose columns are the lateral DOFs ``names``."""
     if cls is None:
         return None
     return {
         "verdict": cls.verdict,
         "ratio": cls.ratio,
-        "self_excited_mm": {n: 1e3 * float(a) for n, a in zip(LATERAL, cls.self_excited)},
-        "strobe_spread_mm": {n: 1e3 * float(a) for n, a in zip(LATERAL, cls.strobe_spread)},
+        "self_excited_mm": {n: 1e3 * float(a) for n, a in zip(names, cls.self_excited, strict=True)},
+        "strobe_spread_mm": {n: 1e3 * float(a) for n, a in zip(names, cls.strobe_spread, strict=True)},
         "self_frequency_hz": cls.self_frequency,
         "periods": cls.periods,
     }
@@ -46,6 +47,7 @@ def critical_speed(args, model) -> int:
         progress=not args.quiet,
     )
     branch = sorted(res.path.branch, key=lambda s: s.speed) if res.path else []
+    lateral = lateral_displacements(model)
     out = {
         "unsteady_critical_speed_kmh": _kmh(res.speed),
         "steady_critical_speed_kmh": _kmh(res.steady_speed),
@@ -60,8 +62,8 @@ def critical_speed(args, model) -> int:
         "Cu_ratio": float(model.params["Cu_ratio"]),
         "frequency_hz": res.frequency,
         "amplitudes_mm": _mm(res.amplitudes),
-        "below": _response_json(res.below),
-        "above": _response_json(res.above),
+        "below": _response_json(res.below, lateral),
+        "above": _response_json(res.above, lateral),
         "branch": [_cycle_json(s) for s in branch],
         "start_kmh": 3.6 * res.start_speed,
         "state_names": model.state_names,
@@ -82,6 +84,7 @@ def critical_speed(args, model) -> int:
         plot_bifurcation(
             branch_curves(res.path, None, "self-excited component"),
             args.plot,
+            states=model,
             marks=marks,
             title=f"{out['contact']}, unsteady loads (f_a = {out['f_a_hz']:g} Hz): self-excited amplitudes",
         )
@@ -120,9 +123,9 @@ def bifurcation(args, model, speeds) -> int:
                 "speed_kmh": 3.6 * p.speed,
                 "verdict": p.response.verdict,
                 "self_excited_mm": _mm(p.amplitudes),
-                "amplitude_mm": {n: 1e3 * float(a) for n, a in zip(LATERAL, p.response.total)},
+                "amplitude_mm": {n: 1e3 * float(a) for n, a in zip(p.names, p.response.total, strict=True)},
                 "frequency_hz": p.response.self_frequency,
-                "strobe_mm": {n: [1e3 * float(v) for v in p.strobe[:, j]] for j, n in enumerate(LATERAL)},
+                "strobe_mm": {n: [1e3 * float(v) for v in p.strobe[:, j]] for j, n in enumerate(p.names)},
             }
             for p in diag.points
         ],
@@ -137,13 +140,15 @@ def bifurcation(args, model, speeds) -> int:
             "label": "self-excited component",
             "kind": "simulation",
             "speed": [p.speed for p in pts],
-            "amplitudes": {n: [p.amplitudes[n] for p in pts] for n in LATERAL},
+            "amplitudes": {n: [p.amplitudes[n] for p in pts] for n in lateral_displacements(model)},
             "stable": [True] * len(pts),
         }
         title = f"{out['contact']}, unsteady loads (f_a = {out['f_a_hz']:g} Hz)"
-        plot_bifurcation([curve], args.plot, title=f"{title}: self-excited amplitudes (Fig. 24)")
+        plot_bifurcation([curve], args.plot, states=model, title=f"{title}: self-excited amplitudes (Fig. 24)")
         strobe_path = Path(args.plot).with_name(Path(args.plot).stem + "_strobe.png")
-        plot_stroboscopic_speeds([p.speed for p in pts], [p.strobe for p in pts], strobe_path, title=title)
+        plot_stroboscopic_speeds(
+            [p.speed for p in pts], [p.strobe for p in pts], strobe_path, states=model, title=title
+        )
         out["plot_strobe"] = str(strobe_path)
     if args.json:
         print_json(out)

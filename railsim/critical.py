@@ -41,13 +41,10 @@ import numpy as np
 
 from railsim.analysis.signals import crossing_frequency
 from railsim.errors import NumericalError
-from railsim.plots import LATERAL  # the lateral displacements reported at every point (the paper's Fig. 8)
+from railsim.state_roles import StateRoles, bogie_dofs, state_roles
 
-#: Wheelset and frame DOFs of each bogie, displaced together by a bogie-wide disturbance.
-BOGIE_DOFS = {
-    1: (("y_w1", "y_w2", "y_f1"), ("psi_w1", "psi_w2", "psi_f1")),
-    2: (("y_w3", "y_w4", "y_f2"), ("psi_w3", "psi_w4", "psi_f2")),
-}
+# The lateral displacements reported at every point (the paper's Fig. 8) are those of the model's state roles
+# (railsim.state_roles.lateral_displacements: wheelsets, frames, car body); the frequency is that of y_w1.
 
 
 class NoHuntingError(NumericalError):
@@ -56,10 +53,16 @@ class NoHuntingError(NumericalError):
 
 def bogie_disturbance(model, x_eq, *, lateral: float = 7e-3, yaw: float = 3e-3, bogies=(1,)) -> np.ndarray:
     """The equilibrium with the wheelsets and frame of each given bogie displaced by ``lateral`` [m] and yawed
-    by ``yaw`` [rad] together (the large 2 Hz bogie hunting is reached this way, not from one wheelset)."""
+    by ``yaw`` [rad] together (the large 2 Hz bogie hunting is reached this way, not from one wheelset).
+
+    Bogies are numbered from 1 in state order of their frames, their DOFs from the model's state roles
+    (:func:`railsim.state_roles.bogie_dofs`)."""
     x = np.array(x_eq, dtype=float)
+    dofs = bogie_dofs(model)
     for b in bogies:
-        ys, psis = BOGIE_DOFS[b]
+        if b not in dofs:
+            raise ValueError(f"no bogie {b}: the model has {len(dofs)}")
+        ys, psis = dofs[b]
         for name in ys:
             x[model.state_index(name)] += lateral
         for name in psis:
@@ -89,6 +92,8 @@ class CycleSample:
     verdict : str
         ``persists`` (amplitude settled), ``collapsed`` (decayed) or
         ``orbit`` (from shooting).
+    roles : StateRoles
+        The state roles of the model (which amplitudes are the wheelsets', the frames', the car body's).
     """
 
     speed: float
@@ -98,15 +103,16 @@ class CycleSample:
     state: np.ndarray
     simulated: float = 0.0
     verdict: str = "persists"
+    roles: StateRoles = field(kw_only=True, repr=False, compare=False)
 
     @property
     def size(self) -> float:
         """The largest lateral wheelset amplitude [m]."""
-        return max(self.amplitudes[n] for n in LATERAL if n.startswith("y_w"))
+        return max(self.amplitudes[n] for n in self.roles.lateral("wheelset"))
 
 
 def _amplitudes(model, X: np.ndarray) -> dict[str, float]:
-    return {n: 0.5 * float(np.ptp(X[:, model.state_index(n)])) for n in LATERAL}
+    return {n: 0.5 * float(np.ptp(X[:, model.state_index(n)])) for n in state_roles(model).lateral()}
 
 
 def settle(
@@ -181,7 +187,7 @@ def settle(
             amps, y1 = _amplitudes(model, r.x), r.dof("y_w1")
         else:
             amps, y1 = _self_excited(model, r, forcing_period)
-        size = max(amps[n] for n in LATERAL if n.startswith("y_w"))
+        size = max(amps[n] for n in state_roles(model).lateral("wheelset"))
         sizes.append(size)
         ref = reference if reference is not None else sizes[0]
         verdict = None
@@ -197,7 +203,7 @@ def settle(
             verdict = "persists" if len(sizes) < 2 or sizes[-1] >= (1 - 3 * tol) * sizes[-2] else "collapsed"
         if verdict is not None:
             f = crossing_frequency(r.t[: y1.size], y1)
-            return CycleSample(float(model.params["V"]), amps, f, True, x, t - t0, verdict)
+            return CycleSample(float(model.params["V"]), amps, f, True, x, t - t0, verdict, roles=state_roles(model))
 
 
 def _forced_grid(period: float, dt: float, window: float) -> tuple[float, float, float]:
@@ -212,10 +218,11 @@ def _self_excited(model, r, period: float) -> tuple[dict[str, float], np.ndarray
     """Self-excited amplitude of every lateral DOF over the run's whole periods, and the residual of y_w1."""
     from railsim.analysis.forced import synchronous_split
 
-    cols = [model.state_index(n) for n in LATERAL]
+    lateral = state_roles(model).lateral()
+    cols = [model.state_index(n) for n in lateral]
     _, _, rest = synchronous_split(r.t, r.x[:, cols], period)
     amps = np.sqrt(2.0) * np.sqrt(np.mean(rest**2, axis=0))
-    return {n: float(a) for n, a in zip(LATERAL, amps)}, rest[:, LATERAL.index("y_w1")]
+    return {n: float(a) for n, a in zip(lateral, amps)}, rest[:, lateral.index("y_w1")]
 
 
 @dataclass
@@ -381,7 +388,7 @@ def ramp_collapse(
         The collapse speed (NaN if none before ``v_end``) and the envelope history.
     """
     saved = model.params["V"]
-    cols = [model.state_index(n) for n in LATERAL if n.startswith("y_w")]
+    cols = [model.state_index(n) for n in state_roles(model).lateral("wheelset")]
     steps = max(1, int(round(chunk / dt)))
     every = 10  # samples every 1 ms
     sample = every * dt
@@ -537,20 +544,22 @@ def shooting(
                 x = _run_on(model, x, 10.0, dt)[1]
     finally:
         model.params["V"] = saved
-    return _shooting_result(branch)
+    return _shooting_result(branch, state_roles(model))
 
 
-def _shooting_result(branch) -> CriticalSpeedResult:
+def _shooting_result(branch, roles: StateRoles) -> CriticalSpeedResult:
     """A continued branch as a CriticalSpeedResult: the first fold (if any) and every orbit."""
-    lateral = [branch.state_names.index(n) for n in LATERAL]
+    names = roles.lateral()
+    lateral = [branch.state_names.index(n) for n in names]
     samples = [
         CycleSample(
             float(branch.param[i]),
-            {n: float(branch.amplitude[i, k]) for n, k in zip(LATERAL, lateral, strict=True)},
+            {n: float(branch.amplitude[i, k]) for n, k in zip(names, lateral, strict=True)},
             float(1.0 / branch.period[i]),
             bool(branch.stable[i]),
             branch.states[i],
             verdict="orbit",
+            roles=roles,
         )
         for i in range(len(branch))
     ]
@@ -558,7 +567,7 @@ def _shooting_result(branch) -> CriticalSpeedResult:
     if branch.folds.size == 0:
         return CriticalSpeedResult("shooting", None, float("nan"), {}, samples, None, details)
     fold = branch.fold_orbits[0]
-    amps = {n: float(fold.amplitude[k]) for n, k in zip(LATERAL, lateral, strict=True)}
+    amps = {n: float(fold.amplitude[k]) for n, k in zip(names, lateral, strict=True)}
     details["fold_multipliers"] = fold.nontrivial_multipliers()
     return CriticalSpeedResult("shooting", float(fold.param), float(fold.frequency), amps, samples, None, details)
 
@@ -612,7 +621,8 @@ def _same_cycle(a: CycleSample, b: CycleSample) -> bool:
     if abs(a.frequency - b.frequency) > 0.1 * max(a.frequency, b.frequency):
         return False
     scale = max(a.size, b.size)
-    return all(abs(a.amplitudes[n] - b.amplitudes[n]) <= 0.3 * scale for n in LATERAL if n != "y_c")
+    bogies = (*a.roles.lateral("wheelset"), *a.roles.lateral("frame"))
+    return all(abs(a.amplitudes[n] - b.amplitudes[n]) <= 0.3 * scale for n in bogies)
 
 
 def hunting_branches(

@@ -36,7 +36,8 @@ import railsim
 from railsim.equilibrium import initial_state
 from railsim.jsonout import dumps
 from railsim.parameters import MAX_SPEED
-from railsim.plots import LATERAL, plot_sections, plot_spectra, plot_time_histories
+from railsim.plots import plot_sections, plot_spectra, plot_time_histories, state_units
+from railsim.state_roles import lateral_displacements
 
 #: The paper's nonlinear critical speed under steady aerodynamic loads [km/h] (Sect. 3.1).
 PAPER_CRITICAL_KMH = 524.0
@@ -64,7 +65,7 @@ def run_case(aero: str, speed_kmh: float, t_end: float, dt: float, window: float
         "message": res.message,
         "simulated_s": float(res.t[-1]),
         "wall_s": res.wall_s,
-        "amplitudes_mm": {n: 1e3 * res.amplitude(n, window) for n in LATERAL},
+        "amplitudes_mm": {n: 1e3 * res.amplitude(n, window) for n in lateral_displacements(model)},
         "dominant_frequency_hz": res.dominant_frequency("y_w1", window),
         "contact": model.contact_table.description,
         "equilibrium_y_c_mm": 1e3 * x0[model.state_index("y_c")],
@@ -112,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         pairs,
         out / "stroboscopic_unsteady.png",
         f"stroboscopic samples every 1/f_a, unsteady loads, {args.speed:g} km/h",
+        state_units(unsteady),
     )
     summary["critical_speed"] = [critical_case(c, out) for c in CRITICAL_CONTACTS]
     summary["unsteady"] = unsteady_case(results, args.speed, window, out)
@@ -125,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"Equilibrium lateral offset of the car body under the mean crosswind: {s['equilibrium_y_c_mm']:.2f} mm")
     print(f"Nominal amplitudes at {args.speed:g} km/h [mm], last {window:g} s of {args.t_end:g} s:")
     print(f"{'DOF':<6} {'steady':>9} {'paper':>7} {'unsteady':>9} {'paper':>7}")
-    for k, n in enumerate(LATERAL):
+    for k, n in enumerate(s["amplitudes_mm"]):  # the lateral DOFs, in the order of the paper's lists
         print(
             f"{n:<6} {s['amplitudes_mm'][n]:>9.3f} {PAPER['steady']['amplitudes_mm'][k]:>7.2f} "
             f"{u['amplitudes_mm'][n]:>9.3f} {PAPER['unsteady']['amplitudes_mm'][k]:>7.2f}"
@@ -174,6 +176,7 @@ def critical_case(contact: str, out: Path) -> dict:
         plot_bifurcation(
             branch_curves(crit[1], None, crit[0].name),
             out / f"bifurcation_{name}.png",
+            states=model,
             marks=[(res.speed, f"{3.6 * res.speed:.0f} km/h"), (PAPER_CRITICAL_KMH / 3.6, "paper 524")],
             title=f"{model.contact_table.description}, steady loads: path following",
         )

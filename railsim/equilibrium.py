@@ -199,8 +199,11 @@ def _powell(res: _Residual, tol: float, max_iter: int) -> np.ndarray:
     return res.state(sol.x)
 
 
-def initial_state(model, *, disturbance: float = 3e-3, state: str = "y_w1", x_eq=None) -> np.ndarray:
-    """The equilibrium plus a lateral displacement of one wheelset (default: the first by 3 mm)."""
+def initial_state(model, *, disturbance: float = 3e-3, state: str | None = None, x_eq=None) -> np.ndarray:
+    """The equilibrium plus ``disturbance`` [m] on ``state`` (default: the lateral displacement of the first
+    wheelset in the model's state roles, y_w1 of the paper vehicle, by 3 mm)."""
+    from railsim.state_roles import wheelset_lateral
+
     x = equilibrium(model) if x_eq is None else np.asarray(x_eq, dtype=float).copy()
-    x[model.state_index(state)] += disturbance
+    x[model.state_index(state or wheelset_lateral(model)[0])] += disturbance
     return x

@@ -21,12 +21,12 @@ EN 15302, which averages Δr over the amplitude of the motion.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from railsim.contact.tables import ContactTable
+from railsim.state_roles import state_roles
 
 #: Half width of the moving average of :func:`smoothed_table` [m] (the mean over ±0.5 mm).
 SMOOTHING_HALF_WIDTH = 0.5e-3
@@ -36,8 +36,6 @@ RADIUS_JUMP = 20e-6
 ANGLE_JUMP = 5e-3
 #: ... provided the step is also this many times the median step of that channel over the table.
 JUMP_RATIO = 10.0
-
-_WHEELSET = re.compile(r"^y_w(\d+)$")
 
 
 @dataclass(frozen=True)
@@ -178,19 +176,18 @@ def table_jumps(
     return jumps
 
 
-def wheelset_states(state_names: list[str]) -> list[tuple[int, int, str]]:
-    """(wheelset number, state index, state name) of every ``y_w<i>`` state."""
-    out = []
-    for i, name in enumerate(state_names):
-        m = _WHEELSET.match(name)
-        if m:
-            out.append((int(m.group(1)), i, name))
-    return out
+def wheelset_states(states) -> list[tuple[int, int, str]]:
+    """(wheelset number, state index, state name) of the lateral displacement of every wheelset.
+
+    ``states`` is a model (or anything :func:`railsim.state_roles.state_roles`
+    takes); the wheelsets are numbered from 1 (the leading one) in state order.
+    """
+    roles = state_roles(states)
+    names = roles.names
+    return [(k, names.index(n), n) for k, n in enumerate(roles.lateral("wheelset"), start=1)]
 
 
-def jump_warnings(
-    table: ContactTable, state_names: list[str], x_eq, jumps: list[ContactJump] | None = None
-) -> list[JumpWarning]:
+def jump_warnings(table: ContactTable, states, x_eq, jumps: list[ContactJump] | None = None) -> list[JumpWarning]:
     """The wheelsets whose lateral displacement in ``x_eq`` lies within one table interval of a jump.
 
     "Within one table interval" of a jump spanning grid points [lo, hi]
@@ -201,8 +198,8 @@ def jump_warnings(
     ----------
     table : ContactTable
         The table the model was linearised with.
-    state_names : list of str
-        The model's state names (wheelsets ``y_w1`` ...).
+    states : model
+        The model linearised (its wheelsets from its state roles, :func:`wheelset_states`).
     x_eq : array_like
         The equilibrium [SI].
     jumps : list of ContactJump, optional
@@ -212,7 +209,7 @@ def jump_warnings(
     x = np.asarray(x_eq, dtype=float)
     dy = table.dy
     out = []
-    for number, index, name in wheelset_states(state_names):
+    for number, index, name in wheelset_states(states):
         y = float(x[index])
         for j in jumps:
             if j.lo - dy <= y <= j.hi + dy:

@@ -2,7 +2,9 @@
 root loci, bifurcation diagrams and vibration forms.
 
 States are stored in SI units (m, rad, m/s, rad/s) and drawn in mm and mrad
-(:func:`state_scale_and_unit`); every axis that shows a state says its unit.
+(:func:`display_unit`); every axis that shows a state says its unit. Which
+states are drawn, their units and their velocities come from the model's
+state roles (:mod:`railsim.state_roles`), never from their names.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from railsim.state_roles import state_roles
 
 
 def _pyplot():
@@ -52,16 +56,6 @@ def plot_contact(geometry, path: str | Path) -> Path:
     return _save(fig, plt, path)
 
 
-LATERAL = ("y_w1", "y_w2", "y_w3", "y_w4", "y_f1", "y_f2", "y_c")
-
-#: Leading parts of state names (before the first "_") of translations [m] and rotations [rad]
-#: (DESIGN, section 4: ``y_w1``, ``z_f1``, ``phi_c``, ``beta_f1``, ``psi_w1``; damper states ``y_hxL1``).
-TRANSLATION_KINDS = ("y", "z")
-ROTATION_KINDS = ("phi", "beta", "psi")
-
-#: Prefixes of the damper internal states (displacements [m], not DOFs of a body).
-DAMPER_PREFIXES = ("y_hx", "y_sx")
-
 #: Plot unit and factor from SI of each SI unit.
 _DISPLAY_UNITS = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "m/s": (1e3, "mm/s"), "rad/s": (1e3, "mrad/s")}
 
@@ -69,70 +63,53 @@ _DISPLAY_UNITS = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "m/s": (1e3, "mm/s"), 
 MIN_MAP_POINTS = 50
 
 
-def state_scale_and_unit(name: str, si_unit: str | None = None) -> tuple[float, str]:
-    """Factor from SI and the unit in which a state is drawn.
+def display_unit(si_unit: str | None) -> tuple[float, str]:
+    """Factor from SI and the unit in which a state of SI unit ``si_unit`` is drawn.
 
     Parameters
     ----------
-    name : str
-        State name. Without ``si_unit`` its unit follows the vehicle's naming
-        (DESIGN, section 4): ``y_*``, ``z_*`` (and the damper states
-        ``y_hxL1`` … ``y_sxR2``) are displacements [m], ``phi_*``, ``beta_*``,
-        ``psi_*`` angles [rad], and a leading ``d`` (``dy_w1``, ``dpsi_w1``)
-        marks the velocity of the state named by the rest.
-    si_unit : str, optional
-        The state's SI unit when known (``m``, ``rad``, ``m/s``, ``rad/s``);
-        it takes precedence over the name.
+    si_unit : str or None
+        The state's SI unit (``m``, ``rad``, ``m/s``, ``rad/s``, ...) from its
+        model's metadata (:func:`state_units`); None or "" when unknown.
 
     Returns
     -------
     factor : float
         Multiply the SI values by this (1e3 for m -> mm, rad -> mrad, m/s -> mm/s, rad/s -> mrad/s).
     unit : str
-        The plot unit; ``si_unit`` (or "" when unknown) with factor 1 for other states.
+        The plot unit; ``si_unit`` itself (or "" when unknown) with factor 1 for other units.
     """
-    if si_unit is not None:
-        return _DISPLAY_UNITS.get(si_unit, (1.0, si_unit))
-    base, rate = name, ""
-    if name.startswith("d") and _kind(name[1:]) is not None:
-        base, rate = name[1:], "/s"
-    kind = _kind(base)
-    if kind is None:
+    if not si_unit:
         return 1.0, ""
-    return 1e3, ("mm" if kind == "m" else "mrad") + rate
-
-
-def _kind(name: str) -> str | None:
-    """``m`` or ``rad`` for a displacement or angle state of the vehicle's naming, None otherwise."""
-    head, sep, rest = name.partition("_")
-    if not sep or not rest:
-        return None
-    if head in TRANSLATION_KINDS:
-        return "m"
-    if head in ROTATION_KINDS:
-        return "rad"
-    return None
+    return _DISPLAY_UNITS.get(si_unit, (1.0, si_unit))
 
 
 def state_label(name: str, si_unit: str | None = None) -> str:
-    """Axis label of a state with its plot unit, e.g. ``dpsi_w1 [mrad/s]`` (just the name when unknown)."""
-    _, unit = state_scale_and_unit(name, si_unit)
+    """Axis label of state ``name`` of SI unit ``si_unit`` with its plot unit, e.g. ``dpsi_w1 [mrad/s]`` (just
+    the name when the unit is unknown)."""
+    _, unit = display_unit(si_unit)
     return f"{name} [{unit}]" if unit else name
 
 
-def _scaled(name: str, values, si_unit: str | None = None) -> np.ndarray:
-    """SI values of state ``name`` in its plot unit."""
-    return state_scale_and_unit(name, si_unit)[0] * np.asarray(values, dtype=float)
+def _scaled(values, si_unit: str | None) -> np.ndarray:
+    """SI values of a state of SI unit ``si_unit`` in its plot unit."""
+    return display_unit(si_unit)[0] * np.asarray(values, dtype=float)
 
 
 def state_units(result) -> dict[str, str]:
-    """SI unit of every state of a result, from the model's derivation (``result.state_units``); {} when unknown."""
-    names, units = list(getattr(result, "state_names", [])), list(getattr(result, "state_units", []) or [])
-    return dict(zip(names, units)) if len(units) == len(names) else {}
+    """SI unit of every state of a result by name ("" where unknown), from its model's state roles.
+
+    A result without its model (loaded from a file) has the units it
+    recorded, and for an older file without them those its names imply
+    (:func:`railsim.state_roles.roles_from_names`, the one fallback).
+    """
+    if not list(getattr(result, "state_names", [])):
+        return {}
+    return state_roles(result).units
 
 
 def plot_time_histories(
-    result, path: str | Path, names=LATERAL, window: float | None = None, *, zoom: float | None = 0.5
+    result, path: str | Path, names=None, window: float | None = None, *, zoom: float | None = 0.5
 ) -> Path:
     """Time histories and phase trajectories of the lateral motions (paper, Figs. 9 and 12).
 
@@ -140,22 +117,26 @@ def plot_time_histories(
     seconds (shaded on the left), where single oscillation cycles are
     readable; right: the velocity against the state over the final
     ``window`` seconds (all of the run for None). Units per state from
-    :func:`state_scale_and_unit` (y [mm], ẏ [mm/s], angles [mrad]).
+    its model (:func:`state_units`, :func:`display_unit`: y [mm], ẏ [mm/s], angles [mrad]).
 
     Parameters
     ----------
     result : SimulationResult
-        The run; a missing velocity ``d<name>`` is differentiated from the state.
+        The run; a state without a velocity state (its model's roles) is differentiated.
     path : path
         The figure to write.
-    names : sequence of str
-        The states, one row each.
+    names : sequence of str, optional
+        The states, one row each; by default the lateral displacements of
+        the wheelsets, frames and car body
+        (:func:`railsim.state_roles.lateral_displacements`).
     window : float, optional
         Final part of the run in the phase plots [s].
     zoom : float, optional
         Length of the zoom window [s]; None or 0 for no zoom column.
     """
     plt = _pyplot()
+    roles = state_roles(result)
+    names = roles.lateral() if names is None else tuple(names)
     ncols = 3 if zoom else 2
     widths = [3, 2, 2] if zoom else [3, 2]
     fig, axes = plt.subplots(
@@ -167,14 +148,14 @@ def plot_time_histories(
     )
     sel = result.window(window)
     near = result.window(zoom) if zoom else None
-    si = state_units(result)
+    si = roles.units
     for row, name in enumerate(names):
-        y = _scaled(name, result.dof(name), si.get(name))
-        vname = "d" + name
-        if vname in result.state_names:
-            v, vlabel = _scaled(vname, result.dof(vname), si.get(vname)), state_label(vname, si.get(vname))
+        y = _scaled(result.dof(name), si.get(name))
+        vname = roles.velocity_of(name)
+        if vname is not None:
+            v, vlabel = _scaled(result.dof(vname), si.get(vname)), state_label(vname, si.get(vname))
         else:
-            _, unit = state_scale_and_unit(name, si.get(name))
+            _, unit = display_unit(si.get(name))
             v, vlabel = np.gradient(y, result.t), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
         axes[row, 0].plot(result.t, y, lw=0.7)
         axes[row, 0].set_ylabel(state_label(name, si.get(name)))
@@ -189,7 +170,7 @@ def plot_time_histories(
     if zoom:
         axes[0, 1].set_title(f"last {zoom:g} s", fontsize=9)
         axes[-1, 1].set_xlabel("t [s]")
-    units = {state_scale_and_unit(n, si.get(n))[1] for n in names}
+    units = {display_unit(si.get(n))[1] for n in names}
     what = {"mm": "displacement", "mrad": "angle"}
     if len(units) == 1 and (unit := units.pop()):
         axes[-1, -1].set_xlabel(f"{what.get(unit, 'state')} of each row [{unit}]")
@@ -208,8 +189,9 @@ def plot_sections(
 
     ``points`` has one row per point and one column per state of
     ``state_names`` [SI]; each axis is drawn in its state's unit
-    (:func:`state_scale_and_unit`: mm, mrad, mm/s, mrad/s), from ``units``
-    (state name -> SI unit, e.g. :func:`state_units` of a result) where given.
+    (:func:`display_unit`: mm, mrad, mm/s, mrad/s) from ``units`` (state
+    name -> SI unit, e.g. :func:`state_units` of a result); without it the
+    values are drawn as given, unlabelled.
     """
     plt = _pyplot()
     n = len(pairs)
@@ -221,7 +203,7 @@ def plot_sections(
         ax = axes[k // cols, k % cols]
         ia, ib = state_names.index(a), state_names.index(b)
         si = units or {}
-        ax.plot(_scaled(a, pts[:, ia], si.get(a)), _scaled(b, pts[:, ib], si.get(b)), ".", ms=3)
+        ax.plot(_scaled(pts[:, ia], si.get(a)), _scaled(pts[:, ib], si.get(b)), ".", ms=3)
         ax.set(xlabel=state_label(a, si.get(a)), ylabel=state_label(b, si.get(b)))
         ax.grid(alpha=0.3)
     for k in range(n, rows * cols):
@@ -231,16 +213,18 @@ def plot_sections(
 
 
 def plot_spectra(results: dict, path: str | Path, name: str = "y_w1", window: float | None = None) -> Path:
-    """Amplitude spectra of one DOF on log axes, one curve per labelled result (Fig. 11)."""
+    """Amplitude spectra of one DOF on log axes, one curve per labelled result (Fig. 11), in the DOF's plot unit
+    (from the first result's model, :func:`state_units`)."""
     from railsim.analysis import spectrum
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    si_unit = next((state_units(res).get(name) for res in results.values()), None)
     for label, res in results.items():
         sel = res.window(window)
         f, a = spectrum(res.t[sel], res.dof(name)[sel])
-        ax.loglog(f[1:], _scaled(name, a[1:]), lw=0.9, label=label)
-    _, unit = state_scale_and_unit(name)
+        ax.loglog(f[1:], _scaled(a[1:], si_unit), lw=0.9, label=label)
+    _, unit = display_unit(si_unit)
     ylabel = f"amplitude of {name}" + (f" [{unit}]" if unit else "")
     ax.set(xlabel="frequency [Hz]", ylabel=ylabel, title=f"Spectrum of {name}")
     ax.grid(alpha=0.3, which="both")
@@ -447,16 +431,18 @@ def _damping_limits(sweep, modes) -> tuple[float, float]:
 def critical_shape(point, k: int = 0) -> dict[str, complex]:
     """Position DOFs of mode ``k`` of ``point`` in plot units, scaled so that the largest translation is 1 mm.
 
-    Translations (``y_*``, ``z_*``) in mm and rotations (``phi_*``, ``beta_*``,
-    ``psi_*``) in mrad, one complex amplitude each, all of one eigenvector
-    multiplied by one factor (so ratios between translations and rotations
-    are physical), phases relative to the largest translation. Velocities
-    and damper states are left out.
+    Translations (SI unit m) in mm and rotations (rad) in mrad, one complex
+    amplitude each, all of one eigenvector multiplied by one factor (so
+    ratios between translations and rotations are physical), phases relative
+    to the largest translation. Only position states are drawn (their kinds
+    and units are the point's, from the model's state roles): velocities and
+    damper states are left out.
     """
-    names = [n for n in point.states if _kind(n) is not None and not n.startswith(DAMPER_PREFIXES)]
+    rows = [i for i in range(len(point.states)) if _position_unit(point, i) in ("m", "rad")]
+    names = [point.states[i] for i in rows]
     v = np.asarray(point.vectors[:, k])
-    comp = np.array([v[point.states.index(n)] for n in names])
-    trans = np.array([_kind(n) == "m" for n in names])
+    comp = np.array([v[i] for i in rows])
+    trans = np.array([_position_unit(point, i) == "m" for i in rows], dtype=bool)
     pool = comp[trans] if trans.any() else comp
     ref = pool[int(np.argmax(np.abs(pool)))]
     if ref == 0:
@@ -465,12 +451,22 @@ def critical_shape(point, k: int = 0) -> dict[str, complex]:
     return {n: complex(c / ref) for n, c in zip(names, comp, strict=True)}
 
 
+def _position_unit(point, i: int) -> str:
+    """SI unit of row ``i`` of an eigen-point when it is a position state ("" otherwise or when unknown)."""
+    kinds, units = list(getattr(point, "kinds", [])), list(getattr(point, "units", []))
+    if len(kinds) != len(point.states) or len(units) != len(point.states) or kinds[i] != "position":
+        return ""
+    return units[i]
+
+
 def _mode_shape_panels(trans_ax, rot_ax, critical) -> None:
     """Vector diagrams of the critical mode: translations [mm] and rotations [mrad], one scale."""
-    shape = critical_shape(critical.point, 0)
+    point = critical.point
+    shape = critical_shape(point, 0)
+    si = dict(zip(point.states, point.units))
     title = f"at {3.6 * critical.speed:.1f} km/h, {critical.frequency_hz:.2f} Hz"
     for ax, kind, unit, letter in ((trans_ax, "m", "mm", "d"), (rot_ax, "rad", "mrad", "e")):
-        items = [(n, z) for n, z in shape.items() if _kind(n) == kind]
+        items = [(n, z) for n, z in shape.items() if si.get(n) == kind]
         top = max((abs(z) for _, z in items), default=0.0)
         lim = 1.2 * (top or 1.0)
         for n, z in items:
@@ -487,18 +483,23 @@ def _mode_shape_panels(trans_ax, rot_ax, critical) -> None:
         ax.grid(alpha=0.3)
 
 
-#: Panels of the bifurcation diagram (paper, Fig. 8): wheelsets, frames, car body.
-BIFURCATION_PANELS = (
-    ("wheelsets", ("y_w1", "y_w2", "y_w3", "y_w4")),
-    ("frames", ("y_f1", "y_f2")),
-    ("car body", ("y_c",)),
-)
+#: Panel titles of the bifurcation diagram (paper, Fig. 8) by body kind (:data:`railsim.state_roles.BODY_KINDS`).
+_PANEL_TITLES = {"wheelset": "wheelsets", "frame": "frames", "car body": "car body"}
+
+
+def bifurcation_panels(states) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """Panels of the bifurcation diagrams (paper, Fig. 8): (title, lateral displacements) of the wheelsets,
+    the frames and the car body, from the state roles of ``states`` (a model, a result or
+    :class:`railsim.state_roles.StateRoles`); kinds without bodies are left out."""
+    roles = state_roles(states)
+    panels = ((title, roles.lateral(kind)) for kind, title in _PANEL_TITLES.items())
+    return tuple((title, dofs) for title, dofs in panels if dofs)
 
 
 def branch_curves(path=None, shoot=None, label: str = "") -> list[dict]:
     """Curves of :func:`plot_bifurcation` for one hunting branch: the cycles reached by simulation
     (``railsim.critical.CriticalSpeedResult`` of path following) as markers, the continued orbits (of
-    shooting) as lines."""
+    shooting) as lines; the amplitudes of every lateral DOF the cycles carry."""
     out = []
     for result, kind in ((path, "simulation"), (shoot, "orbit")):
         if result is None or not result.branch:
@@ -509,14 +510,14 @@ def branch_curves(path=None, shoot=None, label: str = "") -> list[dict]:
                 "label": f"{label} ({kind})",
                 "kind": kind,
                 "speed": [s.speed for s in pts],
-                "amplitudes": {n: [s.amplitudes[n] for s in pts] for n in LATERAL},
+                "amplitudes": {n: [s.amplitudes[n] for s in pts] for n in pts[0].amplitudes},
                 "stable": [s.stable for s in pts],
             }
         )
     return out
 
 
-def plot_bifurcation(curves, path: str | Path, *, equilibrium=None, marks=(), title: str = "") -> Path:
+def plot_bifurcation(curves, path: str | Path, *, states, equilibrium=None, marks=(), title: str = "") -> Path:
     """Lateral amplitudes versus speed, stable parts solid and unstable parts dashed (paper, Fig. 8).
 
     Parameters
@@ -528,20 +529,26 @@ def plot_bifurcation(curves, path: str | Path, *, equilibrium=None, marks=(), ti
         by simulation, drawn as markers).
     path : path
         The PNG to write.
+    states : model, result or StateRoles
+        Whose lateral DOFs the amplitudes are: one panel per body kind
+        (:func:`bifurcation_panels`), each in its DOFs' unit.
     equilibrium : (speed, stable) arrays, optional
         The equilibrium (amplitude 0), solid where linearly stable.
     marks : sequence of (speed [m/s], label)
         Vertical lines, e.g. the nonlinear critical speed.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), sharex=True)
+    si = state_roles(states).units
+    panels = bifurcation_panels(states)
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4.4), sharex=True, squeeze=False)
+    axes = axes[0]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, (panel, dofs) in zip(axes, BIFURCATION_PANELS, strict=True):
+    for ax, (panel, dofs) in zip(axes, panels, strict=True):
         for k, dof in enumerate(dofs):
             c = colours[k % len(colours)]
             for curve in curves:
                 v = 3.6 * np.asarray(curve["speed"])
-                a = _scaled(dof, curve["amplitudes"][dof])
+                a = _scaled(curve["amplitudes"][dof], si.get(dof))
                 st = np.asarray(curve["stable"], dtype=bool)
                 if curve.get("kind") == "simulation":
                     ax.plot(v, a, "o", ms=3.5, color=c, mfc="none")
@@ -562,7 +569,7 @@ def plot_bifurcation(curves, path: str | Path, *, equilibrium=None, marks=(), ti
         for speed, label in marks:
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
             ax.text(3.6 * speed, ax.get_ylim()[1] * 0.95, f" {label}", fontsize=7, va="top", color="0.3")
-        ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{state_scale_and_unit(dofs[0])[1]}]", title=panel)
+        ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{display_unit(si.get(dofs[0]))[1]}]", title=panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     axes[0].plot([], [], "k-", label="stable")
@@ -791,16 +798,30 @@ def plot_normalised_forms(forms: dict, path: str | Path, *, title: str = "") -> 
     return _save(fig, plt, path)
 
 
-#: The bodies of :func:`plot_body_sections`: (lateral displacement state, panel title).
-BODY_SECTIONS = (
-    ("y_w1", "wheelset 1"),
-    ("y_w2", "wheelset 2"),
-    ("y_w3", "wheelset 3"),
-    ("y_w4", "wheelset 4"),
-    ("y_f1", "front frame"),
-    ("y_f2", "rear frame"),
-    ("y_c", "car body"),
-)
+def body_sections(states) -> tuple[tuple[str, str], ...]:
+    """The panels of :func:`plot_body_sections`: (lateral displacement state, title) of every body.
+
+    From the state roles of ``states`` (a model, a result or
+    :class:`railsim.state_roles.StateRoles`), in state order: "wheelset k",
+    the frames ("front frame" and "rear frame" when there are two, else
+    "frame k") and "car body" (numbered when there are several).
+    """
+    roles = state_roles(states)
+    out = []
+    for kind in ("wheelset", "frame", "car body"):
+        bodies = roles.bodies(kind)
+        for k, body in enumerate(bodies, start=1):
+            lateral = roles.positions("y", body=body)
+            if not lateral:
+                continue
+            if kind == "frame" and len(bodies) == 2:
+                title = ("front frame", "rear frame")[k - 1]
+            elif kind == "car body" and len(bodies) == 1:
+                title = "car body"
+            else:
+                title = f"{kind} {k}"
+            out.append((lateral[0], title))
+    return tuple(out)
 
 
 def plot_body_sections(
@@ -808,8 +829,9 @@ def plot_body_sections(
 ) -> Path:
     """Stroboscopic map of each body projected on its own (y, ẏ) plane (paper, Sect. 3.2, Figs. 13, 14 and 22).
 
-    Seven panels — the four wheelsets, the two frames and the car body —
-    each the states sampled every ``period`` seconds
+    One panel per body (:func:`body_sections`; seven for the paper's
+    vehicle: the four wheelsets, the two frames and the car body) — each
+    the states sampled every ``period`` seconds
     (:meth:`railsim.simulate.SimulationResult.stroboscopic`), lateral
     displacement y [mm] against lateral velocity ẏ [mm/s] (the title says so
     when there are fewer than :data:`MIN_MAP_POINTS`). A quasi-periodic
@@ -819,7 +841,8 @@ def plot_body_sections(
     Parameters
     ----------
     result : SimulationResult
-        A run of the vehicle (states ``y_*`` and ``dy_*``; a missing velocity is
+        A run of the vehicle (its bodies, lateral displacements and their
+        velocities from its model's state roles; a missing velocity is
         differentiated from the displacement).
     period : float
         Sampling period [s], e.g. 1/f_a.
@@ -833,20 +856,28 @@ def plot_body_sections(
     if t_start is None:
         t_start = result.t[0] + 0.5 * (result.t[-1] - result.t[0])
     ts, xs = result.stroboscopic(period, t_start)
-    fig, axes = plt.subplots(2, 4, figsize=(16, 7.4))
+    roles = state_roles(result)
+    sections = body_sections(roles)
+    rows = max(1, -(-len(sections) // 4))
+    fig, axes = plt.subplots(rows, 4, figsize=(16, 3.7 * rows), squeeze=False)
     flat = axes.ravel()
-    si = state_units(result)
-    for ax, (name, body) in zip(flat, BODY_SECTIONS):
-        y = _scaled(name, xs[:, result.state_names.index(name)], si.get(name))
-        vname = "d" + name
-        if vname in result.state_names:
-            v = _scaled(vname, xs[:, result.state_names.index(vname)], si.get(vname))
+    si = roles.units
+    for ax, (name, body) in zip(flat, sections):
+        y = _scaled(xs[:, result.state_names.index(name)], si.get(name))
+        vname = roles.velocity_of(name)
+        if vname is not None:
+            v, vlabel = (
+                _scaled(xs[:, result.state_names.index(vname)], si.get(vname)),
+                state_label(vname, si.get(vname)),
+            )
         else:
-            v = _scaled(vname, np.interp(ts, result.t, np.gradient(result.dof(name), result.t)))
+            _, unit = display_unit(si.get(name))
+            rate = np.interp(ts, result.t, np.gradient(result.dof(name), result.t))
+            v, vlabel = _scaled(rate, si.get(name)), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
         ax.plot(y, v, ".", ms=3, color="k")
-        ax.set(xlabel=state_label(name, si.get(name)), ylabel=state_label(vname, si.get(vname)), title=body)
+        ax.set(xlabel=state_label(name, si.get(name)), ylabel=vlabel, title=body)
         ax.grid(alpha=0.3)
-    for ax in flat[len(BODY_SECTIONS) :]:
+    for ax in flat[len(sections) :]:
         ax.axis("off")
     fig.suptitle(
         title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s){short_note(ts.size)}"
@@ -896,7 +927,7 @@ def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: st
     return _save(fig, plt, path)
 
 
-def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, marks=(), title: str = "") -> Path:
+def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, states, marks=(), title: str = "") -> Path:
     """Stroboscopic samples of the lateral DOFs against speed (unsteady loads, with the paper's Fig. 24).
 
     Parameters
@@ -904,27 +935,41 @@ def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, marks=(), tit
     speeds : sequence of float
         Speeds [m/s].
     strobes : sequence of numpy.ndarray
-        Per speed the samples x(k/f_a) of the lateral DOFs in :data:`LATERAL` order [m], shape (K, 7):
-        one point below the unsteady critical speed, a spread (the closed curve) above it.
+        Per speed the samples x(k/f_a) of the lateral DOFs
+        (:func:`railsim.state_roles.lateral_displacements` of ``states``, in
+        that order) [m], shape (K, 7) for the paper's vehicle: one point
+        below the unsteady critical speed, a spread (the closed curve) above it.
+    path : path
+        The PNG to write.
+    states : model, result or StateRoles
+        Whose lateral DOFs the columns are (one panel per body kind, :func:`bifurcation_panels`).
     marks : sequence of (speed [m/s], label)
         Vertical lines.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), sharex=True)
+    roles = state_roles(states)
+    lateral, si = roles.lateral(), roles.units
+    panels = bifurcation_panels(roles)
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4.4), sharex=True, squeeze=False)
+    axes = axes[0]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, (panel, dofs) in zip(axes, BIFURCATION_PANELS, strict=True):
+    for ax, (panel, dofs) in zip(axes, panels, strict=True):
         for k, dof in enumerate(dofs):
-            j = LATERAL.index(dof)
+            j = lateral.index(dof)
             for v, s in zip(speeds, strobes):
                 s = np.asarray(s)
                 ax.plot(
-                    np.full(s.shape[0], 3.6 * v), _scaled(dof, s[:, j]), ".", ms=2.5, color=colours[k % len(colours)]
+                    np.full(s.shape[0], 3.6 * v),
+                    _scaled(s[:, j], si.get(dof)),
+                    ".",
+                    ms=2.5,
+                    color=colours[k % len(colours)],
                 )
             ax.plot([], [], ".", color=colours[k % len(colours)], label=dof)
         for speed, label in marks:
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
             ax.text(3.6 * speed, ax.get_ylim()[1], f" {label}", fontsize=7, va="top", color="0.3")
-        unit = state_scale_and_unit(dofs[0])[1]
+        unit = display_unit(si.get(dofs[0]))[1]
         ax.set(xlabel="speed [km/h]", ylabel=f"lateral displacement at t = k/f_a [{unit}]", title=panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")

@@ -159,6 +159,12 @@ def safety_quotients(result, window: float | None = None, model=None) -> SafetyR
     if not wheels:
         raise ValueError("the result has no wheel channels (Y/Q): safety quotients need the vehicle's outputs")
     p = result.params
+    missing = [k for k in ("g", "M_c", "M_f", "M_w") if k not in p]
+    if missing:
+        raise ValueError(
+            f"the static wheel load needs the parameters g, M_c, M_f and M_w of a car body on two bogies; "
+            f"the run has no {', '.join(missing)}"
+        )
     V = float(p.get("V", 0.0))
     seconds = SLIDING_MEAN_M / V if V > 0 else 0.0
     weight = float(p["g"]) * (float(p["M_c"]) + 2 * float(p["M_f"]) + 4 * float(p["M_w"]))

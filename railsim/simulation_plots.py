@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
+from railsim.state_roles import state_roles, wheelset_lateral
+
 #: The first part of a run taken as transient in sections and maps (a fraction of the simulated time).
 SETTLING_FRACTION = 0.5
 
@@ -94,22 +96,28 @@ def _lagrange_rows(t: np.ndarray, k: int, tc: float) -> tuple[np.ndarray, np.nda
 def interpolate_states(result, k: int, tc: float) -> np.ndarray:
     """All states at ``tc`` ∈ [t_k, t_{k+1}] [SI].
 
-    A state ``q`` whose velocity ``dq`` is stored is interpolated by the
-    cubic Hermite polynomial of its values and velocities at rows k and k+1;
-    the others (velocities, damper states) by the cubic Lagrange polynomial
-    through rows k−1 … k+2. Both are fourth-order accurate in the row spacing.
+    A position whose velocity is a state (the model's state roles,
+    :mod:`railsim.state_roles`) is interpolated by the cubic Hermite
+    polynomial of its values and velocities at rows k and k+1; the others
+    (velocities, damper states) by the cubic Lagrange polynomial through
+    rows k−1 … k+2. Both are fourth-order accurate in the row spacing.
     """
-    t, X, names = result.t, result.x, result.state_names
+    t, X = result.t, result.x
     rows, w = _lagrange_rows(t, k, tc)
     x = w @ X[rows]
     h = t[k + 1] - t[k]
     s = (tc - t[k]) / h
-    for j, name in enumerate(names):
-        vname = "d" + name
-        if vname in names:
-            v = names.index(vname)
-            x[j] = _cubic(s, *_hermite_coefficients(h, X[k, j], X[k + 1, j], X[k, v], X[k + 1, v]))
+    for j, v in _velocity_columns(result):
+        x[j] = _cubic(s, *_hermite_coefficients(h, X[k, j], X[k + 1, j], X[k, v], X[k + 1, v]))
     return x
+
+
+def _velocity_columns(result) -> list[tuple[int, int]]:
+    """(column of a position, column of its velocity) of every position with a velocity state."""
+    roles = state_roles(result)
+    names = list(result.state_names)
+    pairs = ((n, roles.velocity_of(n)) for n in roles.of_kind("position"))
+    return [(names.index(n), names.index(v)) for n, v in pairs if v is not None]
 
 
 def poincare_crossings(
@@ -120,8 +128,8 @@ def poincare_crossings(
     Between rows k and k+1 with ``state − value`` changing sign in the given
     direction, the crossing is the root in [t_k, t_{k+1}] (Brent, to 1e-14 of
     the interval) of the cubic Hermite interpolant of the state with its
-    stored velocity ``d<state>`` (without one, the velocity is estimated by
-    second-order differences); the other states are interpolated there
+    stored velocity (its velocity state in the model's roles; without one,
+    the velocity is estimated by second-order differences); the other states are interpolated there
     (:func:`interpolate_states`) and the section state is set to ``value``.
     For a row spacing h and a motion of angular frequency ω the time error
     is of order ω³h⁴ (about 1e-11 s for 2 Hz hunting stored every 1 ms).
@@ -159,8 +167,8 @@ def poincare_crossings(
     n_states = len(result.state_names)
     if t.size < 2:
         return np.zeros(0), np.zeros((0, n_states))
-    vname = "d" + state
-    dg = result.dof(vname) if vname in result.state_names else np.gradient(g, t)
+    vname = state_roles(result).velocity_of(state)
+    dg = result.dof(vname) if vname is not None else np.gradient(g, t)
     falling = (g[:-1] > 0) & (g[1:] <= 0)
     rising = (g[:-1] < 0) & (g[1:] >= 0)
     mask = {-1: falling, 1: rising, 0: falling | rising}[direction]
@@ -193,11 +201,14 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
 
     - ``time_histories.png``: lateral DOFs over the run, the last
       :data:`ZOOM_S` seconds, and phase plots over the final ``window``;
-    - ``spectrum_y_w1.png``: the amplitude spectrum of y_w1 over the window;
+    - ``spectrum_y_w1.png``: the amplitude spectrum of y_w1 over the window
+      (for every figure, y_w1 stands for the lateral displacement of the
+      model's first wheelset, which names the file);
     - ``poincare.png``: the section y_w1 = 0, dy_w1 < 0 from
       :func:`settled_start` on — DOPRI5's located events, or else
       :func:`poincare_crossings` between the stored rows (skipped when there
-      is no crossing);
+      is no crossing), projected on :data:`SECTION_PAIRS` (for a vehicle
+      without those states, every other position against dy_w1);
     - under unsteady loads: ``stroboscopic.png`` and
       ``stroboscopic_bodies.png`` (samples every 1/f_a from
       :func:`settled_start` on; fewer than
@@ -234,40 +245,59 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
     d = Path(directory)
     names = result.state_names
     si = state_units(result)
+    lead = wheelset_lateral(result)[0]  # the paper's y_w1: the section and the spectrum are of it
     plots = [str(plot_time_histories(result, d / "time_histories.png", window=window, zoom=ZOOM_S))]
-    plots.append(str(plot_spectra({aero: result}, d / "spectrum_y_w1.png", window=window)))
+    plots.append(str(plot_spectra({aero: result}, d / f"spectrum_{lead}.png", name=lead, window=window)))
     t_start = settled_start(result, window)
-    if "y_w1" in names:
-        if result.event_t.size:
-            tc, xc, how = result.event_t, result.event_x, "located by DOPRI5"
-        else:
-            tc, xc = poincare_crossings(result, "y_w1", -1)
-            how = "interpolated between output rows"
-        late = tc >= t_start
-        n = int(late.sum())
-        if n:
-            title = f"Poincaré section y_w1 = 0, dy_w1 < 0: {n} points from t = {t_start:g} s ({how}){short_note(n)}"
-            plots.append(str(plot_sections(xc[late], names, SECTION_PAIRS, d / "poincare.png", title, si)))
+    if result.event_t.size:
+        tc, xc, how = result.event_t, result.event_x, "located by DOPRI5"
+    else:
+        tc, xc = poincare_crossings(result, lead, -1)
+        how = "interpolated between output rows"
+    late = tc >= t_start
+    n = int(late.sum())
+    pairs = _pairs_present(SECTION_PAIRS, result, lead, against_velocity=True)
+    if n and pairs:
+        speed = state_roles(result).velocity_of(lead) or f"d{lead}/dt"
+        title = f"Poincaré section {lead} = 0, {speed} < 0: {n} points from t = {t_start:g} s ({how}){short_note(n)}"
+        plots.append(str(plot_sections(xc[late], names, pairs, d / "poincare.png", title, si)))
     if aero == "unsteady":
         period = 1.0 / model.params["f_a"]
         ts, xs = result.stroboscopic(period, t_start=t_start)
         warn_short_map(ts.size)
         title = f"stroboscopic samples every {period:g} s: {ts.size} points from t = {t_start:g} s{short_note(ts.size)}"
-        plots.append(str(plot_sections(xs, names, STROBOSCOPIC_PAIRS, d / "stroboscopic.png", title, si)))
+        pairs = _pairs_present(STROBOSCOPIC_PAIRS, result, lead, against_velocity=False)
+        plots.append(str(plot_sections(xs, names, pairs, d / "stroboscopic.png", title, si)))
         plots.append(str(plot_body_sections(result, period, d / "stroboscopic_bodies.png", t_start=t_start)))
         plots += _combination_spectrum(result, model, window, d)
     return plots
 
 
+def _pairs_present(pairs, result, lead: str, *, against_velocity: bool) -> list[tuple[str, str]]:
+    """The paper vehicle's projections whose states ``result`` has; for another vehicle, each other position
+    against ``lead``'s velocity (a section on ``lead`` = 0) or against ``lead`` (a stroboscopic map), at most six."""
+    names = set(result.state_names)
+    present = [(a, b) for a, b in pairs if a in names and b in names]
+    if present:
+        return present
+    roles = state_roles(result)
+    axis = roles.velocity_of(lead) if against_velocity else lead
+    if axis is None:
+        return []
+    return [(axis, n) for n in roles.of_kind("position") if n != lead][:6]
+
+
 def _combination_spectrum(result, model, window: float, d: Path) -> list[str]:
-    """The labelled spectrum of y_w1 over the final window (none when too short or non-uniform)."""
+    """The labelled spectrum of the leading wheelset's lateral displacement over the final window (none when
+    too short or non-uniform)."""
     from railsim.analysis import combination_peaks
     from railsim.plots import plot_combination_spectrum
 
     sel = result.window(window)
-    t, y = result.t[sel], result.dof("y_w1")[sel]
+    lead = wheelset_lateral(result)[0]
+    t, y = result.t[sel], result.dof(lead)[sel]
     try:
         peaks = combination_peaks(t, y, model.params["f_a"])
     except ValueError:
         return []
-    return [str(plot_combination_spectrum(t, y, peaks, d / "combination_spectrum_y_w1.png", title="y_w1"))]
+    return [str(plot_combination_spectrum(t, y, peaks, d / f"combination_spectrum_{lead}.png", title=lead))]

@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment
 
+from railsim.state_roles import is_rotation
+
 
 @dataclass
 class EigenPoint:
@@ -94,7 +96,7 @@ class EigenPoint:
         ref = comp[int(np.argmax(np.abs(comp)))]
         out = {}
         units = self.units if len(self.units) == len(self.states) else [""] * len(self.states)
-        rot = np.array([units[i].startswith("rad") for i in idx])
+        rot = np.array([is_rotation(units[i]) for i in idx], dtype=bool)
         for group in (rot, ~rot):
             if not group.any():
                 continue

@@ -211,7 +211,7 @@ def _no_crossing_note(exc: NoCrossingError, what: str) -> str:
 def _wheelset_displacements(model, critical: CriticalSpeed) -> dict[str, float]:
     """Lateral displacement of each wheelset in the equilibrium of ``critical`` [m], by state name."""
     x = critical.point.x_eq
-    return {name: float(x[index]) for _, index, name in wheelset_states(model.state_names)}
+    return {name: float(x[index]) for _, index, name in wheelset_states(model)}
 
 
 def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | None = None) -> StabilityReport:
@@ -269,7 +269,7 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
     real = sweep.max_real()
     table = model.contact_table
     jumps = table_jumps(table)
-    near_jump = [[w.state for w in jump_warnings(table, model.state_names, p.x_eq, jumps)] for p in sweep.points]
+    near_jump = [[w.state for w in jump_warnings(table, model, p.x_eq, jumps)] for p in sweep.points]
     notes: list[str] = []
     if sweep.stopped_at is not None:
         notes.append(f"the sweep stopped at {3.6 * sweep.stopped_at:.1f} km/h: {sweep.stop_reason}")
@@ -295,7 +295,7 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
         except NoCrossingError as exc:
             notes.append(_no_crossing_note(exc, "no crossing in the sweep nor above it"))
             searched_to = exc.hi
-    warnings = jump_warnings(table, model.state_names, crit.point.x_eq, jumps) if crit else []
+    warnings = jump_warnings(table, model, crit.point.x_eq, jumps) if crit else []
     smoothed, half = None, None
     if warnings or smooth_half_width is not None:
         half = SMOOTHING_HALF_WIDTH if smooth_half_width is None else smooth_half_width

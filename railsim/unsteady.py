@@ -38,7 +38,7 @@ from railsim.critical import (
     nonlinear_critical_speed,
     path_following,
 )
-from railsim.plots import LATERAL
+from railsim.state_roles import lateral_displacements, wheelset_lateral
 
 
 @dataclass
@@ -103,7 +103,9 @@ def response_at(model, x0, *, settle: float = 20.0, periods: int = 20, dt: float
     Returns
     -------
     (ResponseClass, SimulationResult)
-        The verdict and the recorded part of the run.
+        The verdict, its columns the lateral displacements
+        (:func:`railsim.state_roles.lateral_displacements` of the model, in
+        that order), and the recorded part of the run.
     """
     from railsim.simulate import simulate
 
@@ -119,7 +121,7 @@ def response_at(model, x0, *, settle: float = 20.0, periods: int = 20, dt: float
     r = simulate(model, t_end=t_settle + periods * P, t0=t_settle, dt=step, x0=x, output_dt=output_dt)
     if not r.ok:
         raise NoHuntingError(f"the run at {3.6 * model.params['V']:.1f} km/h stopped: {r.message}")
-    cols = [model.state_index(n) for n in LATERAL]
+    cols = [model.state_index(n) for n in lateral_displacements(model)]
     # 1 µm: below it a residual is numerical rounding, not hunting
     return classify_response(r.t, r.x[:, cols], P, floor=1e-6), r
 
@@ -136,7 +138,8 @@ def _still_quasi_periodic(model, sample, reference: float | None, dt: float = 1e
         cls, _ = response_at(model, sample.state, settle=10.0, periods=12, dt=dt)
     except NoHuntingError:
         return False
-    wheelsets = [LATERAL.index(n) for n in LATERAL if n.startswith("y_w")]
+    lateral = lateral_displacements(model)
+    wheelsets = [lateral.index(n) for n in wheelset_lateral(model)]
     size = float(np.max(cls.self_excited[wheelsets]))
     return cls.quasi_periodic and (reference is None or size >= COLLAPSE * reference)
 
@@ -259,17 +262,20 @@ class UnsteadyPoint:
         Stroboscopic samples x(kP) of the lateral DOFs [m], shape (periods + 1, 7).
     state : numpy.ndarray
         The state at the end of the run (continued at the next speed).
+    names : tuple of str
+        The lateral DOFs: the columns of ``strobe`` and of the response's amplitudes.
     """
 
     speed: float
     response: ResponseClass
     strobe: np.ndarray
     state: np.ndarray
+    names: tuple[str, ...]
 
     @property
     def amplitudes(self) -> dict[str, float]:
         """Self-excited amplitude of every lateral DOF [m] (Fig. 24's ordinate)."""
-        return {n: float(a) for n, a in zip(LATERAL, self.response.self_excited)}
+        return {n: float(a) for n, a in zip(self.names, self.response.self_excited, strict=True)}
 
 
 @dataclass
@@ -311,14 +317,15 @@ def unsteady_bifurcation(
     saved = model.params["V"]
     points: list[UnsteadyPoint] = []
     x = branch.cycle.state
-    cols = [model.state_index(n) for n in LATERAL]
+    lateral = lateral_displacements(model)
+    cols = [model.state_index(n) for n in lateral]
     try:
         for v in speeds:
             model.params["V"] = float(v)
             cls, rec = response_at(model, x, settle=settle, periods=periods)
             x = rec.x[-1].copy()
             strobe = stroboscopic_samples(rec.t, rec.x[:, cols], P)
-            points.append(UnsteadyPoint(float(v), cls, strobe, x))
+            points.append(UnsteadyPoint(float(v), cls, strobe, x, lateral))
             _log(
                 progress,
                 f"  {3.6 * v:7.2f} km/h: {cls.verdict:15s} self-excited y_w1 "

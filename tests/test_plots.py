@@ -16,16 +16,17 @@ from railsim.equilibrium import initial_state
 from railsim.plots import (
     MIN_MAP_POINTS,
     critical_shape,
+    display_unit,
     plot_sections,
     plot_stability,
     plot_time_histories,
     root_locus_limits,
     short_note,
     state_label,
-    state_scale_and_unit,
 )
 from railsim.simulate import SimulationResult
 from railsim.simulation_plots import poincare_crossings, settled_start, warn_short_map, write_simulation_plots
+from railsim.state_roles import state_roles
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -95,29 +96,39 @@ def _is_png(path) -> bool:
         ("y_sxR2", "mm"),
     ],
 )
-def test_state_units_follow_the_naming(name, unit):
-    assert state_scale_and_unit(name) == (1e3, unit)
-    assert state_label(name) == f"{name} [{unit}]"
+def test_state_units_come_from_the_derivation(vehicle_units, name, unit):
+    assert display_unit(vehicle_units[name]) == (1e3, unit)
+    assert state_label(name, vehicle_units[name]) == f"{name} [{unit}]"
 
 
-def test_every_vehicle_state_has_a_unit_and_others_none():
-    model = railsim.load_vehicle(aero="none")
-    units = {n: state_scale_and_unit(n)[1] for n in model.state_names}
+@pytest.fixture(scope="module")
+def vehicle_units() -> dict[str, str]:
+    """SI unit of every state of the vehicle, from the derivation's state roles."""
+    return state_roles(railsim.load_vehicle(aero="none")).units
+
+
+def test_every_vehicle_state_has_a_unit_and_others_none(vehicle_units):
+    units = {n: display_unit(u)[1] for n, u in vehicle_units.items()}
     assert all(units.values()), [n for n, u in units.items() if not u]
     counts = {u: sum(v == u for v in units.values()) for u in ("mm", "mrad", "mm/s", "mrad/s")}
     # y of 7 bodies, z of the frames and body, 8 damper states; psi (7), beta (7), phi (3); their velocities
     assert counts == {"mm": 7 + 3 + 8, "mrad": 7 + 7 + 3, "mm/s": 7 + 3, "mrad/s": 7 + 7 + 3}
-    assert state_scale_and_unit("q") == (1.0, "") and state_label("q") == "q"
-    assert state_scale_and_unit("q", "rad/s") == (1e3, "mrad/s")  # a given SI unit wins
-    assert state_scale_and_unit("psi_w1", "N") == (1.0, "N")
+    assert display_unit(None) == (1.0, "") and state_label("q") == "q"
+    assert display_unit("rad/s") == (1e3, "mrad/s")
+    assert display_unit("N") == (1.0, "N")  # other units are drawn as they are
 
 
-def test_section_axes_carry_the_unit_of_each_state_and_scale_its_values(tmp_path):
+def test_section_axes_carry_the_unit_of_each_state_and_scale_its_values(tmp_path, vehicle_units):
     names = ["y_w1", "psi_w1", "dy_w1", "dpsi_w1", "y_hxL1"]
     pts = np.array([[1e-3, 2e-3, 0.1, 0.2, 5e-4], [2e-3, 1e-3, 0.2, 0.1, 6e-4]])
     pairs = [("dy_w1", "dpsi_w1"), ("psi_w1", "y_hxL1")]
     with spy_figures() as seen:
-        path = plot_sections(pts, names, pairs, tmp_path / "s.png")
+        plot_sections(pts, names, pairs, tmp_path / "bare.png")  # without units: as given, bare names
+        path = plot_sections(pts, names, pairs, tmp_path / "s.png", units=vehicle_units)
+    bare = seen[0]["axes"][0]
+    assert (bare["xlabel"], bare["ylabel"]) == ("dy_w1", "dpsi_w1")
+    np.testing.assert_allclose(bare["lines"][0][0], [0.1, 0.2])
+    seen = seen[1:]
     assert _is_png(path)
     a, b = seen[0]["axes"][:2]
     assert (a["xlabel"], a["ylabel"]) == ("dy_w1 [mm/s]", "dpsi_w1 [mrad/s]")
@@ -368,8 +379,9 @@ def test_critical_mode_shape_is_one_eigenvector_in_mm_and_mrad(stability):
     _, crit = stability
     p = crit.point
     shape = critical_shape(p, 0)
-    assert not any(n.startswith(("d", "y_hx", "y_sx")) for n in shape)
-    trans = {n: z for n, z in shape.items() if state_scale_and_unit(n)[1] == "mm"}
+    roles = state_roles(railsim.load_vehicle(aero="none"))
+    assert {roles.role(n)["kind"] for n in shape} == {"position"}  # no velocities, no damper states
+    trans = {n: z for n, z in shape.items() if roles.role(n)["unit"] == "m"}
     top = max(trans, key=lambda n: abs(trans[n]))
     assert shape[top] == pytest.approx(1.0 + 0j)
     v = p.vectors[:, 0]

@@ -20,7 +20,6 @@ import pytest
 
 import railsim
 from railsim.cli import main
-from railsim.plots import LATERAL
 from railsim.unsteady import forcing_period, response_at
 
 
@@ -47,7 +46,7 @@ def test_unsteady_critical_speed_json(critical):
     assert out["below"]["verdict"] == "forced-periodic" and out["above"]["verdict"] == "quasi-periodic"
     s = out["steady_critical_speed_kmh"]
     assert s is not None and abs(out["unsteady_critical_speed_kmh"] - s) < 0.1 * s
-    assert set(out["amplitudes_mm"]) == set(LATERAL)
+    assert set(out["amplitudes_mm"]) == {"y_w1", "y_w2", "y_w3", "y_w4", "y_f1", "y_f2", "y_c"}  # Fig. 8's
 
 
 def test_bracket_is_periodic_below_and_quasi_periodic_above(critical):

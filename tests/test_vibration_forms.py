@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
+import railsim
 from railsim.analysis import (
-    VEHICLE_DOFS,
     VibrationForm,
     compare_forms,
     format_comparison,
@@ -17,6 +19,7 @@ from railsim.analysis import (
 )
 from railsim.analysis.vibration_forms import wrap_degrees
 from railsim.simulate import SimulationResult
+from railsim.state_roles import StateRoles, state_roles, vehicle_dofs
 
 NAMES = ("y_w1", "y_w3", "y_f1", "psi_w1", "phi_c")
 AMPS = np.array([4e-3, 1.5e-3, 3e-3, 2e-3, 0.4e-3])  # [m] and [rad]
@@ -48,18 +51,22 @@ def _angle_error_deg(a, b):
 def test_amplitudes_and_phases_of_a_synthetic_form(method):
     t, X = _synthetic()
     also = [1.0, 2 * F0] if method == "lstsq" else ()
-    form = vibration_form(t, X, NAMES, F0 + 0.02, refine_on="y_w1", width=0.1, method=method, also=also)
+    kw = {"refine_on": "y_w1", "width": 0.1, "method": method, "also": also}
+    form = vibration_form(t, X, NAMES, F0 + 0.02, states=_paper_roles(), **kw)
     assert form.frequency == pytest.approx(F0, abs=1e-4)  # refined once, 0.4 bin off to start with
     np.testing.assert_allclose(form.amplitude, AMPS, rtol=0.01)
     assert _angle_error_deg(form.phase, PHASES).max() < 1.0  # referred to t = 0 although t starts at 5 s
-    assert list(form.numbers) == [1, 3, 5, 8, 16]
+    assert list(form.numbers) == [1, 3, 5, 8, 16]  # the paper's, from the vehicle's state roles
     assert list(form.rotation) == [False, False, False, True, True]
+    bare = vibration_form(t, X, NAMES, F0 + 0.02, **kw)  # arrays without their model: units from the names
+    np.testing.assert_array_equal(bare.amplitude, form.amplitude)
+    assert list(bare.rotation) == list(form.rotation) and set(bare.numbers) == {None}
 
 
 def test_hann_form_is_the_peak_frequency_estimate_on_the_reference_dof():
     t, X = _synthetic()
     f, a, ph = peak_frequency(t, X[:, 0], F0)
-    form = vibration_form(t, X, NAMES, F0, refine_on="y_w1")
+    form = vibration_form(t, X, NAMES, F0, refine_on="y_w1", states=_paper_roles())
     assert form.frequency == f
     assert form.amplitude_of("y_w1") == pytest.approx(a, rel=1e-12)
     assert form.phase_of(1) == pytest.approx(ph, abs=1e-12)
@@ -79,8 +86,23 @@ def test_a_result_and_its_window_give_the_same_form_as_the_arrays():
         vibration_form(t, X[:, :2], NAMES, F0)
 
 
+@functools.cache
+def _paper_roles() -> StateRoles:
+    """The state roles of the paper vehicle (units, the paper's numbering of the 17 DOFs)."""
+    return state_roles(railsim.load_vehicle(aero="none"))
+
+
 def _form(amp, phase_deg, names=NAMES, f=2.0, label=""):
-    return VibrationForm(names=names, frequency=f, amplitude=np.asarray(amp), phase=np.radians(phase_deg), label=label)
+    roles, numbering = _paper_roles(), vehicle_dofs(_paper_roles())
+    return VibrationForm(
+        names=names,
+        frequency=f,
+        amplitude=np.asarray(amp),
+        phase=np.radians(phase_deg),
+        label=label,
+        units=tuple(roles.unit(n) for n in names),
+        numbers=tuple(numbering.index(n) + 1 for n in names),
+    )
 
 
 def test_normalisation_follows_the_paper():
@@ -210,10 +232,11 @@ def test_the_rear_bogie_hunts_at_its_own_frequency(runs, forms):
     assert max(s.amplitude_of(n) for n in ("y_w3", "y_w4", "y_f2")) < 0.1 * s.amplitude_of("y_w1")
 
 
-def test_vibration_form_keys_are_the_paper_numbering():
-    assert len(VEHICLE_DOFS) == 17
-    assert VEHICLE_DOFS[4] == "y_f1" and VEHICLE_DOFS[6] == "y_c" and VEHICLE_DOFS[7] == "psi_w1"
-    assert VEHICLE_DOFS[11:] == ("phi_f1", "phi_f2", "psi_f1", "psi_f2", "phi_c", "psi_c")
+def test_vibration_form_keys_are_the_paper_numbering(runs):
+    dofs = vehicle_dofs(runs["steady"])  # from the state roles of the model that computed the run
+    assert len(dofs) == 17
+    assert dofs[4] == "y_f1" and dofs[6] == "y_c" and dofs[7] == "psi_w1"
+    assert dofs[11:] == ("phi_f1", "phi_f2", "psi_f1", "psi_f2", "phi_c", "psi_c")
 
 
 def test_plots_write_pngs(runs, forms, tmp_path):

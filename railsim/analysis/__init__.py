@@ -30,7 +30,6 @@ from railsim.analysis.timeseries_lyapunov import (
     mutual_information_lag,
 )
 from railsim.analysis.vibration_forms import (
-    VEHICLE_DOFS,
     FormComparison,
     FormComparisonRow,
     SteadyUnsteadyForms,
@@ -51,7 +50,6 @@ __all__ = [
     "LyapunovSpectrum",
     "lyapunov_spectrum",
     "trace_mean",
-    "VEHICLE_DOFS",
     "Bifurcation",
     "CombinationPeak",
     "ContinuationError",

@@ -31,6 +31,11 @@ Phases are those of :func:`railsim.analysis.signals.harmonics`: α in
 *differences* within one form are physical when forms come from different
 runs or frequencies; :func:`compare_forms` therefore compares phases
 relative to a reference DOF of each form.
+
+DOFs. Which DOFs are translations [m] and which rotations [rad], and the
+paper's numbering of the 17 DOFs (:func:`railsim.state_roles.vehicle_dofs`),
+come from the model's state roles (:mod:`railsim.state_roles`), carried by
+every form (``units``, ``numbers``).
 """
 
 from __future__ import annotations
@@ -42,53 +47,10 @@ import numpy as np
 
 from railsim.analysis.combinations import combination_peaks, peak_frequency
 from railsim.analysis.signals import hann_coefficients, harmonics, spectrum
+from railsim.state_roles import is_rotation, roles_from_names, state_roles, vehicle_dofs
 
-#: The paper's 17 DOFs in its numbering (Sect. 3.3): 1–4 wheelset lateral displacements, 5–6 frame lateral
-#: displacements, 7 car-body lateral displacement (translations); 8–11 wheelset yaw angles, 12–13 frame roll,
-#: 14–15 frame yaw, 16 car-body roll, 17 car-body yaw (rotations). ``VEHICLE_DOFS[k]`` is DOF number k + 1.
-VEHICLE_DOFS: tuple[str, ...] = (
-    "y_w1",
-    "y_w2",
-    "y_w3",
-    "y_w4",
-    "y_f1",
-    "y_f2",
-    "y_c",
-    "psi_w1",
-    "psi_w2",
-    "psi_w3",
-    "psi_w4",
-    "phi_f1",
-    "phi_f2",
-    "psi_f1",
-    "psi_f2",
-    "phi_c",
-    "psi_c",
-)
-
-_ROTATION_PREFIXES = ("phi_", "psi_", "beta_", "theta_")
-_TRANSLATION_PREFIXES = ("x_", "y_", "z_")
-
-
-def dof_number(name: str) -> int | None:
-    """The paper's number (1–17) of a DOF name, None if it is not one of :data:`VEHICLE_DOFS`."""
-    return VEHICLE_DOFS.index(name) + 1 if name in VEHICLE_DOFS else None
-
-
-def is_rotation(name: str) -> bool:
-    """True for an angle (``phi_``, ``psi_``, ``beta_``, ``theta_`` [rad]), False for a displacement (``x_``,
-    ``y_``, ``z_`` [m]).
-
-    Raises
-    ------
-    ValueError
-        For any other name (velocities ``d…`` included).
-    """
-    if name.startswith(_ROTATION_PREFIXES):
-        return True
-    if name.startswith(_TRANSLATION_PREFIXES):
-        return False
-    raise ValueError(f"cannot tell whether {name!r} is a translation or a rotation")
+#: SI units of the DOFs of a vibration form: translations and rotations.
+FORM_UNITS = ("m", "rad")
 
 
 def wrap_phase(angle):
@@ -123,6 +85,13 @@ class VibrationForm:
         None for a form as measured; for a :meth:`normalised` one, the
         references used: ``{"translation": (dof or None, A_ref [m]),
         "rotation": (dof or None, A_ref [rad]), "phase": (dof or None, α_ref [rad])}``.
+    units : tuple of str
+        SI unit of each DOF, ``m`` (a translation) or ``rad`` (a rotation),
+        from the model's state roles (keyword only); when not given, those
+        the names imply (:func:`railsim.state_roles.roles_from_names`).
+    numbers : tuple of int or None
+        The paper's number of each DOF (:func:`railsim.state_roles.vehicle_dofs`),
+        None for a DOF outside them; all None when not given.
     """
 
     names: tuple[str, ...]
@@ -131,6 +100,8 @@ class VibrationForm:
     phase: np.ndarray
     label: str = ""
     normalisation: dict | None = field(default=None)
+    units: tuple[str, ...] = field(default=(), kw_only=True)
+    numbers: tuple[int | None, ...] = field(default=(), kw_only=True)
 
     def __post_init__(self):
         object.__setattr__(self, "names", tuple(self.names))
@@ -138,19 +109,28 @@ class VibrationForm:
         ph = wrap_phase(np.asarray(self.phase, dtype=float).reshape(-1))
         if amp.size != len(self.names) or ph.size != len(self.names):
             raise ValueError("names, amplitude and phase must have the same length")
+        units = tuple(str(u) for u in self.units)
+        if not units:
+            implied = roles_from_names(self.names)
+            units = tuple(implied.unit(n) for n in self.names)
+        if len(units) != len(self.names):
+            raise ValueError("names and units must have the same length")
+        odd = [f"{n} [{u}]" for n, u in zip(self.names, units) if u not in FORM_UNITS]
+        if odd:
+            raise ValueError(f"cannot tell whether {', '.join(odd)} are translations [m] or rotations [rad]")
+        numbers = tuple(self.numbers) or (None,) * len(self.names)
+        if len(numbers) != len(self.names):
+            raise ValueError("names and numbers must have the same length")
         object.__setattr__(self, "amplitude", amp)
         object.__setattr__(self, "phase", ph)
+        object.__setattr__(self, "units", units)
+        object.__setattr__(self, "numbers", numbers)
 
     # -- access --------------------------------------------------------------
     @property
-    def numbers(self) -> tuple[int | None, ...]:
-        """The paper's DOF numbers (None for a DOF outside :data:`VEHICLE_DOFS`)."""
-        return tuple(dof_number(n) for n in self.names)
-
-    @property
     def rotation(self) -> np.ndarray:
-        """Boolean mask of the rotational DOFs."""
-        return np.array([is_rotation(n) for n in self.names], dtype=bool)
+        """Boolean mask of the rotational DOFs (unit rad)."""
+        return np.array([is_rotation(u) for u in self.units], dtype=bool)
 
     @property
     def complex(self) -> np.ndarray:
@@ -163,11 +143,11 @@ class VibrationForm:
         return wrap_degrees(np.degrees(self.phase))
 
     def index(self, dof: str | int) -> int:
-        """Position of a DOF given by name or by the paper's number (1–17)."""
+        """Position of a DOF given by name or by the paper's number (1–17, see ``numbers``)."""
         if isinstance(dof, Integral) and not isinstance(dof, bool):
-            if not 1 <= dof <= len(VEHICLE_DOFS):
-                raise KeyError(f"no DOF number {dof} (the paper numbers 1–{len(VEHICLE_DOFS)})")
-            dof = VEHICLE_DOFS[dof - 1]
+            if dof not in self.numbers:
+                raise KeyError(f"no DOF number {dof} in this form")
+            return self.numbers.index(dof)
         try:
             return self.names.index(dof)
         except ValueError:
@@ -245,6 +225,8 @@ class VibrationForm:
             phase=wrap_phase(self.phase - refs["phase"][1]),
             label=self.label,
             normalisation=refs,
+            units=self.units,
+            numbers=self.numbers,
         )
 
     def _reference(self, ref, default, getter) -> tuple[str | None, float]:
@@ -281,6 +263,7 @@ def vibration_form(
     method: str = "hann",
     also=(),
     label: str = "",
+    states=None,
 ) -> VibrationForm:
     """Amplitude and phase of each DOF's harmonic component at one frequency.
 
@@ -292,7 +275,7 @@ def vibration_form(
         A result (its states named ``names`` are used), or samples of shape
         (n_samples, len(names)) whose columns are ``names``.
     names : sequence of str, optional
-        The DOFs; :data:`VEHICLE_DOFS` (the paper's 17) by default.
+        The DOFs; the paper's 17 (:func:`railsim.state_roles.vehicle_dofs`) by default.
     frequency : float
         The frequency [Hz], in (0, Nyquist]. With ``refine_on`` an
         approximation, refined below the FFT bin.
@@ -314,6 +297,12 @@ def vibration_form(
         Further frequencies [Hz] fitted with ``method="lstsq"``.
     label : str
         Stored on the form.
+    states : model, result or StateRoles, optional
+        Whose states ``names`` are (their units and the paper's numbering,
+        :func:`railsim.state_roles.state_roles`); by default the result's,
+        and for an array of samples the units its ``names`` imply
+        (:func:`railsim.state_roles.roles_from_names`, the fallback for
+        states without their model), without the paper's numbers.
 
     Returns
     -------
@@ -323,10 +312,19 @@ def vibration_form(
     Raises
     ------
     ValueError
-        If the sampling is not uniform, the shapes disagree or the frequency
-        is out of range.
+        If the sampling is not uniform, the shapes disagree, the frequency
+        is out of range, or array samples come with neither names nor states.
     """
-    names = tuple(VEHICLE_DOFS if names is None else ([names] if isinstance(names, str) else names))
+    if states is None and not _is_result(X_or_result):
+        if names is None:
+            raise ValueError("give names= (the columns of the samples) or states= with array samples")
+        names = tuple([names] if isinstance(names, str) else names)
+        roles = roles_from_names(names)  # array samples without their model: the naming fallback
+        numbering: tuple[str, ...] = ()  # a subset of the states cannot say the paper's numbers
+    else:
+        roles = state_roles(X_or_result if states is None else states)
+        numbering = vehicle_dofs(roles)
+    names = tuple(numbering if names is None else ([names] if isinstance(names, str) else names))
     if frequency is None:
         raise ValueError("frequency [Hz] is required")
     t, X = _samples(t, X_or_result, names, window)
@@ -349,11 +347,17 @@ def vibration_form(
             amp[j], ph[j] = a[0], p[0]
     else:
         raise ValueError(f"method must be 'hann' or 'lstsq', not {method!r}")
-    return VibrationForm(names=names, frequency=f, amplitude=amp, phase=ph, label=label)
+    units = tuple(roles.unit(n) for n in names)
+    numbers = tuple(numbering.index(n) + 1 if n in numbering else None for n in names)
+    return VibrationForm(names=names, frequency=f, amplitude=amp, phase=ph, label=label, units=units, numbers=numbers)
+
+
+def _is_result(data) -> bool:
+    return hasattr(data, "state_names") and hasattr(data, "dof")
 
 
 def _samples(t, data, names, window) -> tuple[np.ndarray, np.ndarray]:
-    if hasattr(data, "state_names") and hasattr(data, "dof"):
+    if _is_result(data):
         tt = np.asarray(data.t if t is None else t, dtype=float)
         X = np.column_stack([data.dof(n) for n in names])
     else:
@@ -397,7 +401,7 @@ def modal_assurance(a: VibrationForm, b: VibrationForm, group: str | None = None
     float
         In [0, 1]; NaN if either vector is zero.
     """
-    names = [n for n in a.names if group is None or is_rotation(n) == (group == "rotation")]
+    names = [n for n, rot in zip(a.names, a.rotation) if group is None or rot == (group == "rotation")]
     if group not in (None, "translation", "rotation"):
         raise ValueError("group must be None, 'translation' or 'rotation'")
     if not names:
@@ -535,9 +539,9 @@ def compare_forms(a: VibrationForm, b: VibrationForm, *, reference: str | int = 
             npa, npb = float(na.phase_deg[i]), float(nb.phase_deg[j])
             rows.append(
                 FormComparisonRow(
-                    number=dof_number(name),
+                    number=a.numbers[i],
                     name=name,
-                    rotation=is_rotation(name),
+                    rotation=bool(a.rotation[i]),
                     amplitude_a=float(a.amplitude[i]),
                     amplitude_b=float(b.amplitude[j]),
                     ratio=ratio,
@@ -679,7 +683,7 @@ def steady_unsteady_forms(
     window : float, optional
         Final seconds of each run analysed (the settled response) [s]; all of it for None.
     names : sequence of str, optional
-        The DOFs; :data:`VEHICLE_DOFS` by default.
+        The DOFs; the paper's 17 (:func:`railsim.state_roles.vehicle_dofs` of the steady result) by default.
     reference : str
         The DOF whose spectrum gives f_s and f_u, and the phase reference of the raw comparisons.
     max_order : int
@@ -696,7 +700,7 @@ def steady_unsteady_forms(
     """
     if f_a is None:
         f_a = float(unsteady_result.params["f_a"])
-    names = tuple(VEHICLE_DOFS if names is None else names)
+    names = tuple(vehicle_dofs(steady_result) if names is None else names)
     ts, ys = _reference_samples(steady_result, reference, window)
     f, a = spectrum(ts, ys)
     k = 2 + int(np.argmax(a[2:]))  # the lowest bins hold the mean and drift
