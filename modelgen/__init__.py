@@ -7,7 +7,7 @@ and :mod:`modelgen.contact` (small-angle Newton–Euler derivation),
 :mod:`modelgen.ccode` and :mod:`modelgen.cython_code` (C and Cython text),
 :mod:`modelgen.build` (compile and cache), :mod:`modelgen.model` (the
 Python face), :mod:`modelgen.document` (equations document) and
-:mod:`modelgen.vehicle` (the shipped vehicle in ``generated/``).
+:mod:`modelgen.generated` (the shipped vehicle in ``generated/``).
 
 ``modelgen.build_ode`` is imported lazily so that loading a compiled model
 does not import SymPy.

@@ -107,9 +107,6 @@ class _Block:
     outputs: list[tuple[str, sp.Expr]]
 
 
-#: What each table-prelude symbol holds (channel label, derivative primes and argument), for comments.
-_TABLE_LABELS: dict[sp.Symbol, str] = {}
-
 #: C keywords and the identifiers of the generated functions and the runtime: a named intermediate
 #: with one of these names gets an anonymous local (``v<k>``) instead of its own name.
 C_RESERVED = frozenset(
@@ -123,7 +120,9 @@ def _table_prelude(exprs: list[sp.Expr]) -> tuple[dict[sp.Expr, sp.Symbol], list
     """Replace table-channel applications by symbols filled once per call.
 
     Returns the replacement map and, per (slot, argument) block, the list of
-    (channel, order, symbol) actually used: only those are evaluated.
+    (channel, order, symbol, label) actually used: only those are evaluated.
+    The label says what the symbol holds (channel, derivative primes and
+    argument), for the C comment.
     """
     apps: set[TableChannel] = set()
     for e in exprs:
@@ -135,8 +134,7 @@ def _table_prelude(exprs: list[sp.Expr]) -> tuple[dict[sp.Expr, sp.Symbol], list
         entries = blocks.setdefault((a.slot, a.args[0]), [])
         label = a.label or f"channel {a.channel}"
         sym = sp.Symbol(f"_tab{len(blocks) - 1}_{a.channel}_{a.order}", real=True)
-        _TABLE_LABELS[sym] = f"{label}{chr(39) * a.order}({a.args[0]})"
-        entries.append((a.channel, a.order, sym))
+        entries.append((a.channel, a.order, sym, f"{label}{chr(39) * a.order}({a.args[0]})"))
         replace[a] = sym
     return replace, [(slot, arg, entries) for (slot, arg), entries in blocks.items()]
 
@@ -248,14 +246,14 @@ class CModule:
                 f"double s; const double *q = rt_cubic_locate(&ctx->cubic[{tab}], {where}, &s);",
                 f"const double h = 1.0 / ctx->cubic[{tab}].dy; (void)h;",
             ]
-            for channel, order, sym in entries:
+            for channel, order, sym, label in entries:
                 call = (
                     f"rt_cubic0(q + {4 * channel}, s)",
                     f"rt_cubic1(q + {4 * channel}, s, h)",
                     f"rt_cubic2(q + {4 * channel}, s, h)",
                 )[order]
                 names[sym] = f"w[{slot}]"
-                lines.append(f"w[{slot}] = {call}; /* {_comment(_TABLE_LABELS.get(sym, sym.name))} */")
+                lines.append(f"w[{slot}] = {call}; /* {_comment(label)} */")
                 slot += 1
             prelude.append("{ " + " ".join(lines) + " }")
         # Emit every CSE temporary just before its first use: temporaries may

@@ -68,12 +68,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
-    from modelgen.vehicle import DEFAULT_OUT, DEFAULT_SPEC
+    from modelgen.generated import DEFAULT_OUT, DEFAULT_SPEC
 
     spec = Path(getattr(args, "spec", None) or DEFAULT_SPEC)
     out = Path(getattr(args, "out", None) or DEFAULT_OUT)
     if args.command == "build":
-        from modelgen.vehicle import compile_generated, generate
+        from modelgen.generated import compile_generated, generate
 
         t0 = time.perf_counter()
         rep = generate(spec, out, force=args.force)
@@ -84,7 +84,7 @@ def _run(args) -> int:
             print(f"modelgen: compiled and cached ({time.perf_counter() - t0:.1f} s in all)", file=sys.stderr)
         return 0
     if args.command == "check":
-        from modelgen.vehicle import stale_files
+        from modelgen.generated import stale_files
 
         stale = stale_files(spec, out, full=args.full)
         if stale:

@@ -170,52 +170,19 @@ _SINGLE_CHAR_TOKENS = {
 
 
 def _one_line(text: str) -> str:
-    """Collapse all whitespace runs (including newlines) to single spaces.
-
-    Parameters
-    ----------
-    text : str
-        Any text.
-
-    Returns
-    -------
-    str
-        The text on one line.
-    """
+    """Collapse all whitespace runs (including newlines) of ``text`` to single spaces."""
     return " ".join(text.split())
 
 
 def _show_text(text: str) -> str:
-    """Render expression text for an error message (quoted, one line).
-
-    Parameters
-    ----------
-    text : str
-        The expression text.
-
-    Returns
-    -------
-    str
-        ``repr`` of the text, shortened with ``...`` when very long.
-    """
+    """``repr`` of expression text for an error message, shortened with ``...`` when very long."""
     if len(text) > _MAX_SHOWN_TEXT:
         return repr(text[: _MAX_SHOWN_TEXT - 3]) + "..."
     return repr(text)
 
 
 def _quote(token: str) -> str:
-    """Quote a token for an error message, shortening very long tokens.
-
-    Parameters
-    ----------
-    token : str
-        The token text.
-
-    Returns
-    -------
-    str
-        ``repr`` of the token, shortened with ``...`` beyond 40 characters.
-    """
+    """``repr`` of a token for an error message, shortened with ``...`` beyond 40 characters."""
     if len(token) > _MAX_SHOWN_TOKEN:
         return repr(token[: _MAX_SHOWN_TOKEN - 3]) + "..."
     return repr(token)
@@ -407,18 +374,7 @@ class _Token:
 
 
 def _describe(token: _Token) -> str:
-    """Describe a token for an error message.
-
-    Parameters
-    ----------
-    token : _Token
-        The token.
-
-    Returns
-    -------
-    str
-        E.g. ``"identifier 'x'"``, ``"operator '*'"`` or ``"end of expression"``.
-    """
+    """A token for an error message, e.g. ``"identifier 'x'"``, ``"operator '*'"`` or ``"end of expression"``."""
     if token.kind == "end":
         return "end of expression"
     label = {
@@ -642,18 +598,7 @@ class _Parser:
     # -- grammar -------------------------------------------------------------
 
     def parse(self) -> _Node:
-        """Parse the whole text.
-
-        Returns
-        -------
-        _Node
-            The syntax tree.
-
-        Raises
-        ------
-        ExpressionError
-            On any syntax error.
-        """
+        """The syntax tree of the whole text (``ExpressionError`` on any syntax error)."""
         if self._peek().kind == "end":
             raise ExpressionError("empty expression", where=self.where, text=self.text)
         node = self._expression()
@@ -754,25 +699,9 @@ class _Parser:
 
 
 def _to_expr(value: object, what: str) -> sympy.Expr:
-    """Convert a symbol-table value or function result to a SymPy expression.
+    """A symbol-table value or function result (SymPy expression, int or float) as a SymPy expression.
 
-    Parameters
-    ----------
-    value : object
-        A ``sympy.Expr``, ``int`` or ``float``.
-    what : str
-        Description for the error message.
-
-    Returns
-    -------
-    sympy.Expr
-        The value as a SymPy expression.
-
-    Raises
-    ------
-    TypeError
-        If the value has another type (a programming error, not bad input).
-    """
+    Any other type is a programming error, not bad input: ``TypeError`` naming ``what``."""
     if isinstance(value, sympy.Expr):
         return value
     if isinstance(value, bool):
@@ -861,18 +790,7 @@ def short_text(value: sympy.Basic, width: int = _MAX_SHOWN_TOKEN) -> str:
 
 
 def _number_problem(value: sympy.Basic) -> str | None:
-    """Why a SymPy number does not fit a double (``None`` if it does or is no number).
-
-    Parameters
-    ----------
-    value : sympy.Basic
-        Any SymPy object.
-
-    Returns
-    -------
-    str or None
-        A reason such as ``"number 2^2000... is too large for a double"``.
-    """
+    """Why a SymPy number does not fit a double, e.g. ``"number 2^2000... is too large for a double"``; else None."""
     if value in _UNDEFINED:
         return f"expression evaluates to an undefined value ({value})"
     if isinstance(value, sympy.Rational):
@@ -892,18 +810,7 @@ def _number_problem(value: sympy.Basic) -> str | None:
 
 
 def _power_problem(value: sympy.Basic) -> str | None:
-    """Why a power of a variable is too large (``None`` if it is not, or is no power).
-
-    Parameters
-    ----------
-    value : sympy.Basic
-        Any SymPy object.
-
-    Returns
-    -------
-    str or None
-        A reason naming the power, e.g. ``"power 'x**4096' has exponent 4096 (limit 64)"``.
-    """
+    """Why a power of a variable is too large, e.g. ``"power 'x**4096' has exponent 4096 (limit 64)"``; else None."""
     if isinstance(value, sympy.Pow):
         base, exponent = value.args
         if isinstance(exponent, sympy.Rational) and abs(exponent.p) > MAX_EXPONENT and base.free_symbols:
@@ -1070,18 +977,7 @@ class _Evaluator:
         self.functions = functions
 
     def evaluate(self, node: _Node) -> sympy.Expr:
-        """Evaluate one node.
-
-        Parameters
-        ----------
-        node : _Node
-            The syntax tree.
-
-        Returns
-        -------
-        sympy.Expr
-            The corresponding SymPy expression.
-        """
+        """The SymPy expression of one node of the syntax tree, checked."""
         result = self._evaluate(node)
         self._check_value(result, _token_of(node))
         return result
@@ -1221,20 +1117,7 @@ class _Evaluator:
 
 
 def _parse_tree(text: object, where: str) -> tuple[_Parser, _Node]:
-    """Tokenize and parse `text` (no symbol-table checks).
-
-    Parameters
-    ----------
-    text : object
-        The expression text; anything other than a ``str`` is an error.
-    where : str
-        Location prefix for error messages.
-
-    Returns
-    -------
-    tuple of (_Parser, _Node)
-        The parser (for error reporting) and the syntax tree.
-    """
+    """Tokenize and parse ``text`` (no symbol-table checks): the parser, for error reporting, and the tree."""
     if not isinstance(text, str):
         raise ExpressionError(
             f"expression must be a string, got {type(text).__name__} " + reprlib.repr(text),

@@ -84,7 +84,7 @@ class CompiledODE:
             self.params[k] = v
         self._state_index = {n: i for i, n in enumerate(self.state_names)}
         #: Role of every state (name, kind, body, dof, unit, spin) from the derivation (see
-        #: :func:`modelgen.vehicle.state_info`); a model without it (``build_ode``) has kind ``state``.
+        #: :func:`modelgen.generated.state_info`); a model without it (``build_ode``) has kind ``state``.
         meta = json.loads(getattr(extension, "METADATA_JSON", "") or "{}")
         self.state_info: list[dict] = meta.get("state_info") or [
             {"name": n, "kind": "state", "body": "", "dof": "", "unit": "", "spin": False} for n in self.state_names

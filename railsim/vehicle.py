@@ -107,11 +107,11 @@ def _generated_fingerprint(directory: Path, spec_path: Path | None = None) -> st
     ------
     modelgen.build.StaleModelError
         A generated file or the spec was edited after generation
-        (see :func:`modelgen.vehicle.check_generated`).
+        (see :func:`modelgen.generated.check_generated`).
     """
     if not directory.is_dir():
         return None
-    from modelgen.vehicle import DEFAULT_SPEC, check_generated
+    from modelgen.generated import DEFAULT_SPEC, check_generated
 
     return check_generated(directory, DEFAULT_SPEC if spec_path is None else spec_path)
 
@@ -128,7 +128,7 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
     derived and compiled into the cache.
     """
     if spec is not None:
-        from modelgen.vehicle import compile_spec
+        from modelgen.generated import compile_spec
 
         return compile_spec(Path(spec), verbose=verbose)
     wanted = _generated_fingerprint(REPO_GENERATED)
@@ -140,20 +140,20 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
         return installed
     if wanted is None:
         raise ImportError("the compiled vehicle is not installed and generated/ is missing: run `make build`")
-    from modelgen.vehicle import compile_generated
+    from modelgen.generated import compile_generated
 
     return compile_generated(REPO_GENERATED, VEHICLE_NAME, verbose=verbose, spec_path=_default_spec())
 
 
 def _default_spec() -> Path:
     """The shipped vehicle's spec (modelgen's ``vehicles/paper.toml``)."""
-    from modelgen.vehicle import DEFAULT_SPEC
+    from modelgen.generated import DEFAULT_SPEC
 
     return DEFAULT_SPEC
 
 
 def _apply_runtime_values(meta: dict, values: Mapping) -> None:
-    """Put a spec's runtime inputs (:func:`modelgen.vehicle.runtime_values`) into a module's metadata, checked.
+    """Put a spec's runtime inputs (:func:`modelgen.generated.runtime_values`) into a module's metadata, checked.
 
     The compiled module holds the numbers of the spec that first built it; a
     spec whose numbers alone changed shares that module, so the numbers and
@@ -214,7 +214,7 @@ def load_vehicle(
     -------
     VehicleModel
     """
-    from modelgen.vehicle import runtime_values
+    from modelgen.generated import runtime_values
 
     model = VehicleModel(vehicle_extension(spec), runtime_values(Path(spec) if spec is not None else _default_spec()))
     model.set_aero(aero)

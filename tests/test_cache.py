@@ -349,7 +349,7 @@ def test_read_only_cache_with_a_valid_entry_is_used_as_it_is(cache, fake_compile
 @pytest.fixture()
 def generated_copy(tmp_path) -> tuple[Path, Path]:
     """Copies of generated/ and paper.toml that may be edited."""
-    from modelgen.vehicle import DEFAULT_OUT, DEFAULT_SPEC
+    from modelgen.generated import DEFAULT_OUT, DEFAULT_SPEC
 
     out = Path(shutil.copytree(DEFAULT_OUT, tmp_path / "generated"))
     spec = Path(shutil.copy2(DEFAULT_SPEC, tmp_path / DEFAULT_SPEC.name))
@@ -367,7 +367,7 @@ def flip_one_byte(path: Path, at: int) -> None:
 
 
 def test_untouched_generated_copy_passes_the_check(generated_copy):
-    from modelgen.vehicle import check_generated
+    from modelgen.generated import check_generated
     from railsim.vehicle import _generated_fingerprint
 
     out, spec = generated_copy
@@ -388,7 +388,7 @@ def test_hand_edited_generated_c_is_refused(generated_copy):
 
 
 def test_edited_spec_that_was_not_regenerated_is_refused(generated_copy):
-    from modelgen.vehicle import check_generated
+    from modelgen.generated import check_generated
 
     out, spec = generated_copy
     flip_one_byte(spec, 0)
@@ -399,7 +399,7 @@ def test_edited_spec_that_was_not_regenerated_is_refused(generated_copy):
 
 
 def test_missing_generated_file_or_build_key_is_refused(generated_copy):
-    from modelgen.vehicle import check_generated
+    from modelgen.generated import check_generated
 
     out, spec = generated_copy
     (out / "rt.h").unlink()

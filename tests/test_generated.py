@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO, SPECS
 
-from modelgen.vehicle import DEFAULT_OUT, stale_files
+from modelgen.generated import DEFAULT_OUT, stale_files
 
 BIN = Path(sys.executable).parent
 

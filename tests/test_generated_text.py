@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from modelgen.vehicle import DEFAULT_OUT, DEFAULT_SPEC, runtime_values
+from modelgen.generated import DEFAULT_OUT, DEFAULT_SPEC, runtime_values
 
 C_FILE = DEFAULT_OUT / "paper_vehicle_model.c"
 DOC = DEFAULT_OUT / "paper_vehicle.md"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import railsim
-from modelgen.vehicle import DEFAULT_SPEC, runtime_values, structure_key
+from modelgen.generated import DEFAULT_SPEC, runtime_values, structure_key
 from railsim.equilibrium import equilibrium
 from railsim.errors import InputError
 from railsim.vehicle import vehicle_extension

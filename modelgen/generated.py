@@ -7,7 +7,11 @@ metadata), ``rt.h`` (the runtime), ``<name>.md`` (the equations document)
 and ``BUILD_KEY`` (what they were generated from, with their hashes).
 
 ``generate`` skips all work when ``BUILD_KEY`` says the files are current;
-``stale_files`` is the check behind ``modelgen check``.
+``stale_files`` is the check behind ``modelgen check``.  ``compile_spec``
+gives the compiled module of any spec, cached by its ``structure_key`` (the
+spec without its numbers); ``runtime_values`` reads those numbers, which
+``railsim.vehicle`` puts into the module at every load.  (This module writes
+and compiles a spec's sources; ``railsim.vehicle`` loads the result.)
 """
 
 from __future__ import annotations
@@ -64,17 +68,51 @@ RUNTIME_TABLE_FIELDS = ("x", "y", "x_unit", "y_unit", "description", "source")
 RUNTIME_MODEL_FIELDS = ("title", "description")
 
 
-def _read_toml(spec_path: Path) -> dict:
-    """The raw TOML of a spec; a file that is not valid TOML gets :func:`load_spec`'s one-line error."""
-    import tomllib
+@dataclass(frozen=True)
+class SpecSource:
+    """A spec file read once, without SymPy: its path and its raw TOML.
 
-    try:
-        return tomllib.loads(Path(spec_path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
-        from modelgen.spec import load_spec
+    :func:`structure_key`, :func:`runtime_values` and :func:`compile_spec`
+    accept one in place of a path, so that loading a vehicle reads its spec
+    a single time.
+    """
 
-        load_spec(spec_path)  # raises the SpecError that names the file and the problem
-        raise
+    path: Path
+    raw: dict
+
+    @classmethod
+    def read(cls, spec: Path | str | SpecSource) -> SpecSource:
+        """``spec`` itself when it is already read, else the file at that path.
+
+        A file that is not valid TOML gets :func:`modelgen.spec.load_spec`'s
+        one-line error naming the file and the problem.
+        """
+        if isinstance(spec, SpecSource):
+            return spec
+        import tomllib
+
+        path = Path(spec)
+        try:
+            return cls(path, tomllib.loads(path.read_text(encoding="utf-8")))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+            from modelgen.spec import load_spec
+
+            load_spec(path)  # raises the SpecError that names the file and the problem
+            raise
+
+    @property
+    def name(self) -> str:
+        """The model name (validated: one line of :func:`load_spec` when it is not an identifier)."""
+        import re
+
+        model = self.raw.get("model")
+        name = model.get("name") if isinstance(model, dict) else None
+        if not (isinstance(name, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,63}", name)):
+            from modelgen.spec import load_spec
+
+            load_spec(self.path)
+            raise ValueError(f"{self.path}: [model] name must be an identifier")
+        return name
 
 
 def _structure(raw: dict) -> dict:
@@ -97,7 +135,7 @@ def _structure(raw: dict) -> dict:
     return out
 
 
-def structure_key(spec_path: Path) -> str:
+def structure_key(spec_path: Path | SpecSource) -> str:
     """Cache key of the compiled module of a spec: its structure, modelgen, the compiler and the tools.
 
     Everything but the runtime inputs (parameter values, piecewise-linear
@@ -109,13 +147,13 @@ def structure_key(spec_path: Path) -> str:
     from modelgen.build import COMPILE_ARGS, tool_versions
 
     h = hashlib.sha256(b"spec-structure\0")
-    h.update(json.dumps(_structure(_read_toml(spec_path)), sort_keys=True).encode())
+    h.update(json.dumps(_structure(SpecSource.read(spec_path).raw), sort_keys=True).encode())
     _generator_digest(h)
     h.update(" ".join(COMPILE_ARGS).encode() + tool_versions().encode())
     return h.hexdigest()
 
 
-def runtime_values(spec_path: Path) -> dict:
+def runtime_values(spec_path: Path | SpecSource) -> dict:
     """The runtime inputs of a spec, read without SymPy: title, parameters and piecewise-linear tables.
 
     Returns
@@ -126,7 +164,8 @@ def runtime_values(spec_path: Path) -> dict:
         {x, y, x_unit, y_unit, description, source} for the piecewise-linear
         tables.  Values are as written (SI); checking them is the caller's.
     """
-    raw = _read_toml(spec_path)
+    source = SpecSource.read(spec_path)
+    raw = source.raw
     model = raw.get("model") if isinstance(raw.get("model"), dict) else {}
     params = []
     for name, pdef in (raw.get("parameters") or {}).items():
@@ -144,7 +183,7 @@ def runtime_values(spec_path: Path) -> dict:
         if isinstance(t, dict) and t.get("kind") == "pwl":
             tables[str(t.get("name"))] = {k: t.get(k, [] if k in "xy" else "") for k in RUNTIME_TABLE_FIELDS}
     return {
-        "spec": Path(spec_path).name,
+        "spec": source.path.name,
         "title": str(model.get("title", "")),
         "description": str(model.get("description", "")),
         "parameters": params,
@@ -152,27 +191,13 @@ def runtime_values(spec_path: Path) -> dict:
     }
 
 
-def _spec_name(spec_path: Path) -> str:
-    """The model name of a spec (validated: one line of :func:`load_spec` when it is not an identifier)."""
-    import re
-
-    raw = _read_toml(spec_path)
-    name = raw.get("model", {}).get("name") if isinstance(raw.get("model"), dict) else None
-    if not (isinstance(name, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,63}", name)):
-        from modelgen.spec import load_spec
-
-        load_spec(spec_path)
-        raise ValueError(f"{spec_path}: [model] name must be an identifier")
-    return name
-
-
-def compile_spec(spec_path: Path, out_dir: Path | None = None, verbose: bool = False):
+def compile_spec(spec_path: Path | SpecSource, out_dir: Path | None = None, verbose: bool = False):
     """The compiled module of a spec, from the cache (key :func:`structure_key`) or built now.
 
     Parameters
     ----------
-    spec_path : Path
-        The topology spec.
+    spec_path : Path or SpecSource
+        The topology spec (read once).
     out_dir : Path, optional
         Its generated sources (as written by :func:`generate`); when they are
         current they are compiled as they are, otherwise the spec is derived.
@@ -188,9 +213,8 @@ def compile_spec(spec_path: Path, out_dir: Path | None = None, verbose: bool = F
     """
     from modelgen.build import EmittedModel, build_from_key
 
-    spec_path = Path(spec_path)
-    name = _spec_name(spec_path)
-    key = structure_key(spec_path)
+    source = SpecSource.read(spec_path)
+    spec_path, name, key = source.path, source.name, structure_key(source)
 
     def emit(directory: Path, module: str) -> EmittedModel:
         if out_dir is not None and not _generated_problem(Path(out_dir), spec_path)[0]:
@@ -476,8 +500,9 @@ def compile_generated(
 
     out_dir = Path(out_dir)
     if Path(spec_path).is_file() and not _generated_problem(out_dir, Path(spec_path))[0]:
-        if _spec_name(Path(spec_path)) == name:
-            return compile_spec(Path(spec_path), out_dir, verbose=verbose)
+        source = SpecSource.read(spec_path)
+        if source.name == name:
+            return compile_spec(source, out_dir, verbose=verbose)
     c_file = out_dir / f"{name}_model.c"
     pyx = out_dir / f"{name}.pyx"
     rt = out_dir / "rt.h"
