@@ -34,9 +34,9 @@ def lambdify_baseline(model):
         The lambdified system and its set-up time (spec, derive, lambdify) [s].
     """
     from modelgen.derive import derive
+    from modelgen.generated import DEFAULT_SPEC
     from modelgen.numeric import LambdifiedSystem, RuntimeTables
     from modelgen.spec import load_spec
-    from modelgen.vehicle import DEFAULT_SPEC
 
     t0 = time.perf_counter()
     spec = load_spec(DEFAULT_SPEC)

@@ -34,7 +34,7 @@ LORENZ = (
 FRESH_VEHICLE = """
 import json, sys, time
 t0 = time.perf_counter()
-from modelgen.vehicle import DEFAULT_SPEC, compile_generated, generate
+from modelgen.generated import DEFAULT_SPEC, compile_generated, generate
 t1 = time.perf_counter()
 report = generate(DEFAULT_SPEC, sys.argv[1])
 compile_generated(sys.argv[1], "paper_vehicle")
@@ -45,7 +45,7 @@ print(json.dumps({"import": t1 - t0, "calls": t2 - t1, "up_to_date": report.up_t
 FRESH_EDITED_SPEC = """
 import json, sys, time
 t0 = time.perf_counter()
-from modelgen.vehicle import runtime_values
+from modelgen.generated import runtime_values
 from railsim.vehicle import VehicleModel, vehicle_extension
 t1 = time.perf_counter()
 model = VehicleModel(vehicle_extension(sys.argv[1]), runtime_values(sys.argv[1]))
@@ -90,7 +90,7 @@ def bench_vehicle_codegen(
         rows.append(Row("Vehicle unchanged rerun, fresh process", None, "s", target="≤ 2 s", note=note))
         rows.append(Row("Numbers-only spec edit, fresh process", None, "s", target="< 1 s", note=note))
         return
-    from modelgen.vehicle import DEFAULT_SPEC, compile_generated, generate
+    from modelgen.generated import DEFAULT_SPEC, compile_generated, generate
 
     with tempfile.TemporaryDirectory(prefix="railsim-bench-") as tmp, cache_dir(Path(tmp) / "cache") as cache:
         cache.mkdir()
@@ -159,7 +159,7 @@ def bench_vehicle_codegen(
                 cold / fresh["calls"],
                 "≤ 2 s",
                 fresh["calls"] <= 2,
-                f"the two calls incl. SymPy import and .so load; import modelgen.vehicle "
+                f"the two calls incl. SymPy import and .so load; import modelgen.generated "
                 f"{fresh['import']:.2f} s; whole process {fresh['wall']:.2f} s",
             )
         )

@@ -49,7 +49,7 @@ class StateRoles:
         Per state, in state order: ``name``, ``kind`` (``position``,
         ``velocity``, ``internal`` or ``state``), ``body``, ``dof``, ``unit``
         (SI: m, rad, m/s, rad/s) and ``spin`` (see
-        :func:`modelgen.vehicle.state_info`).
+        :func:`modelgen.generated.state_info`).
     body_kinds : dict of str to str
         Kind (one of :data:`BODY_KINDS`) of every body with position states, in state order.
     bogies : tuple of (str, tuple of str)

@@ -16,12 +16,16 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from modelgen.model import CompiledODE
 from railsim.contact.geometry import Track
 from railsim.contact.tables import ContactTable, conical_table
+
+if TYPE_CHECKING:
+    from modelgen.generated import SpecSource
 
 AERO_MODES = {"none": (0.0, 0.0), "steady": (1.0, 0.0), "unsteady": (1.0, 1.0)}
 REPO_GENERATED = Path(__file__).resolve().parents[1] / "generated"
@@ -131,7 +135,7 @@ def _generated_fingerprint(directory: Path, spec_path: Path | None = None) -> st
     return check_generated(directory, DEFAULT_SPEC if spec_path is None else spec_path)
 
 
-def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> ModuleType:
+def vehicle_extension(spec: str | Path | SpecSource | None = None, verbose: bool = False) -> ModuleType:
     """The compiled vehicle module, never stale.
 
     Without ``spec``: the installed ``railsim._paper_vehicle`` when it matches
@@ -139,13 +143,14 @@ def vehicle_extension(spec: str | Path | None = None, verbose: bool = False) -> 
     wheel); otherwise ``generated/`` is compiled into the cache.  A
     ``generated/`` whose files or spec (paper.toml) changed after generation
     raises :class:`modelgen.build.StaleModelError` ("run `make generate`")
-    instead of loading stale code.  With ``spec`` (a TOML path): the spec is
+    instead of loading stale code.  With ``spec`` (a TOML path, or a spec
+    already read, :class:`modelgen.generated.SpecSource`): the spec is
     derived and compiled into the cache.
     """
     if spec is not None:
-        from modelgen.generated import compile_spec
+        from modelgen.generated import SpecSource, compile_spec
 
-        return compile_spec(Path(spec), verbose=verbose)
+        return compile_spec(SpecSource.read(spec), verbose=verbose)
     wanted = _generated_fingerprint(REPO_GENERATED)
     try:
         from railsim import _paper_vehicle as installed  # type: ignore[attr-defined]
@@ -229,9 +234,13 @@ def load_vehicle(
     -------
     VehicleModel
     """
-    from modelgen.generated import runtime_values
+    from modelgen.generated import SpecSource, runtime_values
 
-    model = VehicleModel(vehicle_extension(spec), runtime_values(Path(spec) if spec is not None else _default_spec()))
+    if spec is None:
+        model = VehicleModel(vehicle_extension(), runtime_values(_default_spec()))
+    else:
+        source = SpecSource.read(spec)  # read once: the structure key and the runtime values come from it
+        model = VehicleModel(vehicle_extension(source), runtime_values(source))
     model.set_aero(aero)
     for k, v in {**dict(params or {}), **overrides}.items():
         model.params[k] = v

@@ -294,9 +294,9 @@ def test_each_suspension_stiffness_adds_restoring_stiffness(vehicle, name):
 def test_generated_c_matches_the_symbolic_system_evaluated_in_python():
     """The C text (CSE, powers as products, scheduling, table look-ups) computes what SymPy derived."""
     from modelgen.derive import derive
+    from modelgen.generated import DEFAULT_SPEC
     from modelgen.numeric import LambdifiedSystem, RuntimeTables
     from modelgen.spec import load_spec
-    from modelgen.vehicle import DEFAULT_SPEC
 
     model = railsim.load_vehicle(aero="unsteady")
     spec = load_spec(DEFAULT_SPEC)
