@@ -12,34 +12,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
-
-
-@overload
-def central_difference_jacobian(
-    f: Callable[[float, np.ndarray], np.ndarray],
-    t: float,
-    x: ArrayLike,
-    steps: ArrayLike,
-    *,
-    columns: Sequence[int] | np.ndarray | None = None,
-    second_differences: Literal[False] = False,
-) -> np.ndarray: ...
-
-
-@overload
-def central_difference_jacobian(
-    f: Callable[[float, np.ndarray], np.ndarray],
-    t: float,
-    x: ArrayLike,
-    steps: ArrayLike,
-    *,
-    columns: Sequence[int] | np.ndarray | None = None,
-    second_differences: Literal[True],
-) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 def central_difference_jacobian(

@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -233,11 +233,7 @@ def profile_pair(
         raise ContactGeometryError(
             f"profile pair {wheel}/{rail}: half_range must lie in (0, {MAX_DISPLACEMENT:g}] m, got {half_range!r}"
         )
-    result = _pair(
-        wheel,
-        rail,
-        _file_stamp(wheel),
-        _file_stamp(rail),
+    settings = PairSettings(
         float(inclination),
         float(gauge),
         float(flange_back_spacing),
@@ -248,6 +244,7 @@ def profile_pair(
         float(half_range),
         int(points),
     )
+    result = _pair(wheel, rail, _file_stamp(wheel), _file_stamp(rail), settings)
     for note in result.notes:
         warnings.warn(note, ContactNotice, stacklevel=2)
     return result
@@ -271,53 +268,49 @@ def _file_stamp(spec: str) -> tuple[int, int, str] | None:
     return st.st_size, st.st_mtime_ns, digest
 
 
+@dataclass(frozen=True)
+class PairSettings:
+    """Every number a pair's tables depend on besides the profiles (SI units; see :func:`profile_pair`)."""
+
+    inclination: float
+    gauge: float
+    flange_back_spacing: float
+    nominal_radius: float
+    normal_load: float
+    young_modulus: float
+    poisson: float
+    half_range: float
+    points: int
+
+
 @lru_cache(maxsize=16)
 def _pair(
     wheel: str,
     rail: str,
     wheel_stamp: tuple[int, int, str] | None,
     rail_stamp: tuple[int, int, str] | None,
-    inclination: float,
-    gauge: float,
-    flange_back_spacing: float,
-    nominal_radius: float,
-    normal_load: float,
-    young_modulus: float,
-    poisson: float,
-    half_range: float,
-    points: int,
+    settings: PairSettings,
 ) -> PairResult:
     """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry.
 
     ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.  Behind
     the memo is the disk cache (:mod:`railsim.contact.table_cache`), keyed by the files' content.
     """
-    numbers = (inclination, gauge, flange_back_spacing, nominal_radius, normal_load, young_modulus, poisson)
-    key = table_cache.cache_key(
-        (wheel, rail, wheel_stamp and wheel_stamp[2], rail_stamp and rail_stamp[2], *numbers, half_range, points)
-    )
+    digests = (wheel_stamp and wheel_stamp[2], rail_stamp and rail_stamp[2])
+    key = table_cache.cache_key((wheel, rail, *digests, *astuple(settings)))
     result = table_cache.load(key)
     if not isinstance(result, PairResult):
-        result = _compute_pair(wheel, rail, *numbers, half_range, points)
+        result = _compute_pair(wheel, rail, settings)
         table_cache.store(key, result)
     return result
 
 
-def _compute_pair(
-    wheel: str,
-    rail: str,
-    inclination: float,
-    gauge: float,
-    flange_back_spacing: float,
-    nominal_radius: float,
-    normal_load: float,
-    young_modulus: float,
-    poisson: float,
-    half_range: float,
-    points: int,
-) -> PairResult:
+def _compute_pair(wheel: str, rail: str, settings: PairSettings) -> PairResult:
     """Solve the contact geometry of a pair and build its runtime table and conicity curve."""
-    y = np.linspace(-half_range, half_range, points)
+    inclination, gauge, flange_back_spacing = settings.inclination, settings.gauge, settings.flange_back_spacing
+    nominal_radius, normal_load = settings.nominal_radius, settings.normal_load
+    young_modulus, poisson, half_range = settings.young_modulus, settings.poisson, settings.half_range
+    y = np.linspace(-half_range, half_range, settings.points)
     w = load_profile(wheel, "wheel")
     r = load_profile(rail, "rail")
     w = _with_radius(w, nominal_radius)
