@@ -168,7 +168,12 @@ def settle(
         ``verdict`` is ``persists`` or ``collapsed``; a steadily shrinking
         amplitude whose decrements do not shrink (a passage past the
         vanished cycle, not a convergence to a smaller one) also counts as
-        ``collapsed``.
+        ``collapsed`` once it is below the reference, and so does one still
+        shrinking at ``t_max``.  A motion larger than the cycle it started
+        from has not collapsed, however its amplitude wanders from window
+        to window (the flanged cones' bogie hunting is not periodic: its
+        window amplitudes at 829 km/h fall 3.8, 3.5, 3.4 mm and rise again,
+        above the 2.6 mm of the 854 km/h cycle it came from).
     """
     from railsim.simulate import simulate
 
@@ -195,12 +200,13 @@ def settle(
             verdict = "collapsed"
         elif len(sizes) >= 2 and abs(sizes[-1] - sizes[-2]) <= tol * size:
             verdict = "persists"
-        elif len(sizes) >= 3:
+        elif len(sizes) >= 3 and size < ref:
             d1, d2 = sizes[-3] - sizes[-2], sizes[-2] - sizes[-1]
             if d1 > 0 and d2 >= 0.9 * d1 and d2 > tol * size:
-                verdict = "collapsed"  # shrinking at an undiminished rate
+                verdict = "collapsed"  # shrinking at an undiminished rate, below the cycle it started from
         if verdict is None and t - t0 >= t_max - 1e-9:
-            verdict = "persists" if len(sizes) < 2 or sizes[-1] >= (1 - 3 * tol) * sizes[-2] else "collapsed"
+            shrinking = len(sizes) >= 2 and sizes[-1] < (1 - 3 * tol) * sizes[-2] and size < ref
+            verdict = "collapsed" if shrinking else "persists"
         if verdict is not None:
             f = crossing_frequency(r.t[: y1.size], y1)
             return CycleSample(float(model.params["V"]), amps, f, True, x, t - t0, verdict, roles=state_roles(model))

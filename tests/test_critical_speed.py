@@ -182,3 +182,17 @@ def test_critical_speed_command_rejects_bad_input_in_one_line(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("railsim critical-speed: error:") for line in err)
     assert "only path following" in err[1]
+
+
+def test_a_wandering_bogie_hunting_larger_than_its_start_is_not_a_collapse():
+    """flanged-cone:0.03 under steady loads (the demo's second case, 50 km/h steps): the bogie hunting
+    found at 854.4 km/h (linear 754.4 + two steps) is not periodic, and at 829 km/h its window amplitudes
+    fall 3.8, 3.5, 3.4 mm before rising again, above the 2.6 mm of the cycle it came from.  Read as a
+    passage past a vanished cycle, that gave 823.3 km/h on one machine and 754.2 km/h on another; the
+    hunting in fact persists to within 1 km/h of the linear critical speed (754.2 km/h, 1.42 Hz, as the
+    README's table has with 25 km/h steps: 753.3 km/h, 1.41 Hz)."""
+    model = railsim.load_vehicle(aero="steady", contact="flanged-cone:0.03")
+    res = critical.nonlinear_critical_speed(model, method="path", step=50 / 3.6)
+    assert 3.6 * res.linear_speed == pytest.approx(754.4, abs=0.2)
+    assert 3.6 * res.speed == pytest.approx(754.2, abs=1.0)
+    assert res.critical[1].frequency == pytest.approx(1.42, abs=0.03)  # rear-bogie lateral hunting
