@@ -272,7 +272,7 @@ def metadata(spec, system) -> dict:
         "fingerprint": system.fingerprint(),
         "states": system.state_names,
         "state_info": info,
-        "outputs": [{"name": o.name, "unit": o.unit, "description": o.description} for o in system.outputs],
+        "outputs": [o.info() for o in system.outputs],
         "parameters": [
             {"name": p.name, "value": p.value, "unit": p.unit, "description": p.description, "source": p.source}
             for p in spec.parameters.values()

@@ -93,6 +93,14 @@ class CompiledODE:
         self.output_names: list[str] = list(getattr(extension, "OUTPUT_NAMES", ()))
         self.output_units: list[str] = list(getattr(extension, "OUTPUT_UNITS", ()))
         self.output_descriptions: list[str] = list(getattr(extension, "OUTPUT_DESCRIPTIONS", ()))
+        #: Per output channel: name, unit, description, quantity, body, side and element (see
+        #: :class:`modelgen.system.OutputChannel`); quantity "" where the module does not say.
+        self.output_info: list[dict] = meta.get("outputs") or []
+        if [o.get("name") for o in self.output_info] != self.output_names:
+            self.output_info = [
+                {"name": n, "unit": u, "description": d, "quantity": "", "body": "", "side": "", "element": ""}
+                for n, u, d in zip(self.output_names, self.output_units, self.output_descriptions)
+            ]
 
     @property
     def n_states(self) -> int:

@@ -19,6 +19,12 @@ right-hand side (nothing is recomputed by hand in Python):
 - per wheelset: the track-shifting force ``sumY_i = Y_Li + Y_Ri`` [N];
 - per body: the lateral acceleration ``ay_<body>`` and, for bodies with a
   vertical DOF, the vertical acceleration ``az_<body>`` [m/s^2].
+
+Each channel also says what it is (``quantity``, one of
+:data:`modelgen.system.OUTPUT_QUANTITIES`) and what it belongs to (the
+wheelset ``body`` and ``side`` of a wheel channel, the ``element`` of a
+suspension channel, the ``body`` of an acceleration), so that the analyses
+select channels from the metadata, not from their names.
 """
 
 from __future__ import annotations
@@ -36,16 +42,30 @@ def _suspension_channels(d) -> list[OutputChannel]:
             continue
         F = d.symbols[el.name]
         label = el.label or el.kind.replace("_", " ")
-        out.append(OutputChannel(el.name, F, "N", f"force of the {label}"))
+        out.append(OutputChannel(el.name, F, "N", f"force of the {label}", "element force", element=el.name))
         if el.kind == "pwl_spring":
             f = el.fields
             ax = AXES.index(f["axis"])
             delta = d.displacement(f["to"])[ax] - d.displacement(f["from"])[ax]
-            out.append(OutputChannel(f"{el.name}_deflection", sp.expand(delta), "m", f"deflection of the {label}"))
+            out.append(
+                OutputChannel(
+                    f"{el.name}_deflection",
+                    sp.expand(delta),
+                    "m",
+                    f"deflection of the {label}",
+                    "element deflection",
+                    element=el.name,
+                )
+            )
             engaged = sp.Piecewise((sp.S.One, sp.Abs(F) > 0), (sp.S.Zero, True))
             out.append(
                 OutputChannel(
-                    f"{el.name}_engaged", engaged, "1", f"1 where the {label} carries force (characteristic non-zero)"
+                    f"{el.name}_engaged",
+                    engaged,
+                    "1",
+                    f"1 where the {label} carries force (characteristic non-zero)",
+                    "element engaged",
+                    element=el.name,
                 )
             )
     return out
@@ -65,25 +85,52 @@ def _wheel_channels(d) -> list[OutputChannel]:
             Y[side] = S[f"N_{side}y{sfx}"] + S[f"F_{side}y{sfx}"]
             eps = S[f"eps_{side}{sfx}"]
             tag = f"{name} wheel of {w}"
+            wheel = [  # name prefix, expression, unit, description, quantity
+                ("Q", Q, "N", f"vertical wheel load, {tag} (upward force of the rail)", "wheel load"),
+                (
+                    "Y",
+                    Y[side],
+                    "N",
+                    f"lateral wheel-rail force, {tag} (on the wheel, track y, right +)",
+                    "lateral wheel force",
+                ),
+                ("N", S[f"N_{side}{sfx}"], "N", f"normal contact force, {tag}", "normal force"),
+                (
+                    "Tx",
+                    eps * S[f"Fxi_{side}{sfx}"],
+                    "N",
+                    f"longitudinal creep force (saturated), {tag}",
+                    "longitudinal creep force",
+                ),
+                (
+                    "Ty",
+                    eps * S[f"Feta_{side}{sfx}"],
+                    "N",
+                    f"lateral creep force (saturated), {tag}",
+                    "lateral creep force",
+                ),
+                (
+                    "Msp",
+                    eps * S[f"Mzeta_{side}{sfx}"],
+                    "N m",
+                    f"spin creep moment (saturated), {tag}",
+                    "spin creep moment",
+                ),
+                ("YQ", Y[side] / Q, "1", f"derailment quotient Y/Q, {tag}", "derailment quotient"),
+            ]
             out += [
-                OutputChannel(f"Q_{side}{sfx}", Q, "N", f"vertical wheel load, {tag} (upward force of the rail)"),
-                OutputChannel(
-                    f"Y_{side}{sfx}", Y[side], "N", f"lateral wheel-rail force, {tag} (on the wheel, track y, right +)"
-                ),
-                OutputChannel(f"N_{side}{sfx}", S[f"N_{side}{sfx}"], "N", f"normal contact force, {tag}"),
-                OutputChannel(
-                    f"Tx_{side}{sfx}", eps * S[f"Fxi_{side}{sfx}"], "N", f"longitudinal creep force (saturated), {tag}"
-                ),
-                OutputChannel(
-                    f"Ty_{side}{sfx}", eps * S[f"Feta_{side}{sfx}"], "N", f"lateral creep force (saturated), {tag}"
-                ),
-                OutputChannel(
-                    f"Msp_{side}{sfx}", eps * S[f"Mzeta_{side}{sfx}"], "N m", f"spin creep moment (saturated), {tag}"
-                ),
-                OutputChannel(f"YQ_{side}{sfx}", Y[side] / Q, "1", f"derailment quotient Y/Q, {tag}"),
+                OutputChannel(f"{prefix}_{side}{sfx}", expr, unit, desc, quantity, body=w, side=side)
+                for prefix, expr, unit, desc, quantity in wheel
             ]
         out.append(
-            OutputChannel(f"sumY_{sfx}", Y["L"] + Y["R"], "N", f"track-shifting force (sum of Y) of wheelset {w}")
+            OutputChannel(
+                f"sumY_{sfx}",
+                Y["L"] + Y["R"],
+                "N",
+                f"track-shifting force (sum of Y) of wheelset {w}",
+                "track-shifting force",
+                body=w,
+            )
         )
     return out
 
@@ -95,7 +142,10 @@ def _acceleration_channels(d) -> list[OutputChannel]:
             label = d.spec.bodies[e.body].label or e.body
             what = "lateral" if e.dof == "y" else "vertical"
             accel = e.symbol / e.inertia
-            out.append(OutputChannel(f"a{e.dof}_{e.body}", accel, "m/s^2", f"{what} acceleration, {label}"))
+            channel = OutputChannel(
+                f"a{e.dof}_{e.body}", accel, "m/s^2", f"{what} acceleration, {label}", f"{what} acceleration", e.body
+            )
+            out.append(channel)
     return out
 
 

@@ -35,12 +35,56 @@ class OutputChannel:
         SI unit, e.g. ``N`` or ``m/s^2`` (``1`` for ratios and flags).
     description : str
         What it is, in the paper's terms.
+    quantity : str
+        What kind of quantity it is, for the analyses that select channels
+        (one of :data:`OUTPUT_QUANTITIES`; "" when not said).
+    body : str
+        The body it belongs to (the wheelset of a wheel channel, the body of
+        an acceleration), or "".
+    side : str
+        ``L`` or ``R`` for a wheel channel, else "".
+    element : str
+        The suspension element of an element channel, else "".
     """
 
     name: str
     expr: sp.Expr
     unit: str = ""
     description: str = ""
+    quantity: str = ""
+    body: str = ""
+    side: str = ""
+    element: str = ""
+
+    def info(self) -> dict:
+        """The channel's metadata (everything but the expression), as stored in the compiled module."""
+        return {
+            "name": self.name,
+            "unit": self.unit,
+            "description": self.description,
+            "quantity": self.quantity,
+            "body": self.body,
+            "side": self.side,
+            "element": self.element,
+        }
+
+
+#: The kinds of output channel (:attr:`OutputChannel.quantity`).
+OUTPUT_QUANTITIES = (
+    "element force",
+    "element deflection",
+    "element engaged",
+    "wheel load",
+    "lateral wheel force",
+    "normal force",
+    "longitudinal creep force",
+    "lateral creep force",
+    "spin creep moment",
+    "derailment quotient",
+    "track-shifting force",
+    "lateral acceleration",
+    "vertical acceleration",
+)
 
 
 @dataclass

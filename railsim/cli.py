@@ -398,6 +398,7 @@ def cmd_simulate(args) -> int:
     import numpy as np
 
     from railsim.equilibrium import initial_state
+    from railsim.output_channels import output_info
     from railsim.safety import safety_quotients
     from railsim.simulate import METHODS, POINCARE_SECTION, Event, default_output_dt, simulate
     from railsim.simulation_plots import poincare_crossings, write_simulation_plots
@@ -499,8 +500,13 @@ def cmd_simulate(args) -> int:
         else:
             print(f"running safety: not assessed ({safety_note})")
         if args.outputs:
+            wheel_rail = {
+                i["name"]
+                for i in output_info(res)
+                if i["quantity"] in ("wheel load", "lateral wheel force", "track-shifting force")
+            }
             top = sorted(summary["max_outputs"].items(), key=lambda kv: -(kv[1] or 0.0))
-            forces = [f"{k} {v / 1e3:.2f} kN" for k, v in top if k.startswith(("Q_", "Y_", "sumY_"))][:4]
+            forces = [f"{k} {v / 1e3:.2f} kN" for k, v in top if k in wheel_rail][:4]
             print(f"largest wheel-rail forces over the run: {', '.join(forces)}; all channels in {args.out or '--out'}")
     if res.status != "ok":
         kept = f" (the result up to then is in {args.out})" if args.out else ""

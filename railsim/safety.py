@@ -1,8 +1,9 @@
 """Running-safety quotients of a run against the usual limits.
 
 In: a :class:`~railsim.simulate.SimulationResult` of the vehicle (its output
-channels: wheel loads ``Q``, lateral forces ``Y``, ``Y/Q``, ``sumY``, the
-bump stops' ``*_engaged`` flags and deflections) and its parameters.
+channels, chosen by what they are, :mod:`railsim.output_channels`: wheel
+loads ``Q``, ``Y/Q``, ``sum Y``, the bump stops' engaged flags and
+deflections) and its parameters.
 Out: :class:`SafetyReport` — per criterion the largest value over the
 assessed window, where and when it occurs, the limit and whether it is met.
 
@@ -26,6 +27,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from railsim.output_channels import channels, element_channels, wheel_channels
 
 #: Derailment-quotient limit (EN 14363, curves).
 YQ_LIMIT = 0.8
@@ -153,10 +156,15 @@ def safety_quotients(result, window: float | None = None, model=None) -> SafetyR
         result.compute_outputs(model)
     sel = result.window(window)
     t = result.t[sel]
-    col = {n: result.y[sel, j] for j, n in enumerate(result.output_names)}
-    wheels = sorted(n[3:] for n in col if n.startswith("YQ_"))
-    axles = sorted(n[5:] for n in col if n.startswith("sumY_"))
-    if not wheels:
+    names = result.output_names
+
+    def columns(table: dict) -> dict[str, np.ndarray]:
+        return {names[j]: result.y[sel, j] for j in table.values()}
+
+    quotients = wheel_channels(result, "derailment quotient")
+    loads = wheel_channels(result, "wheel load")
+    axles = {i["body"]: j for j, i in channels(result, "track-shifting force")}
+    if not quotients or set(loads) != set(quotients):
         raise ValueError("the result has no wheel channels (Y/Q): safety quotients need the vehicle's outputs")
     p = result.params
     missing = [k for k in ("g", "M_c", "M_f", "M_w") if k not in p]
@@ -171,27 +179,20 @@ def safety_quotients(result, window: float | None = None, model=None) -> SafetyR
     n_axles = max(len(axles), 1)
     axle_load = weight / n_axles
     wheel_load = axle_load / 2
+    unloading = {n: np.maximum((wheel_load - q) / wheel_load, 0.0) for n, q in columns(loads).items()}
     criteria = {
-        "Y/Q": _largest("Y/Q", t, {f"YQ_{w}": col[f"YQ_{w}"] for w in wheels}, seconds, YQ_LIMIT, "1"),
-        "sumY": _largest(
-            "sum Y", t, {f"sumY_{a}": col[f"sumY_{a}"] for a in axles}, seconds, prudhomme_limit(axle_load), "N"
-        ),
-        "dQ/Q0": _largest(
-            "dQ/Q0",
-            t,
-            {f"Q_{w}": np.maximum((wheel_load - col[f"Q_{w}"]) / wheel_load, 0.0) for w in wheels},
-            seconds,
-            UNLOADING_LIMIT,
-            "1",
-        ),
+        "Y/Q": _largest("Y/Q", t, columns(quotients), seconds, YQ_LIMIT, "1"),
+        "sumY": _largest("sum Y", t, columns(axles), seconds, prudhomme_limit(axle_load), "N"),
+        "dQ/Q0": _largest("dQ/Q0", t, unloading, seconds, UNLOADING_LIMIT, "1"),
     }
     bumps = {}
-    for n in col:
-        if n.endswith("_engaged"):
-            base = n[: -len("_engaged")]
-            deflection = col.get(f"{base}_deflection", np.zeros_like(col[n]))
-            bumps[base] = {
-                "engaged_share": float(np.mean(col[n] > 0.5)) if col[n].size else 0.0,
-                "max_deflection_m": float(np.max(np.abs(deflection))) if deflection.size else 0.0,
-            }
+    deflections = element_channels(result, "element deflection")
+    for element, j in element_channels(result, "element engaged").items():
+        engaged = result.y[sel, j]
+        k = deflections.get(element)
+        deflection = result.y[sel, k] if k is not None else np.zeros_like(engaged)
+        bumps[element] = {
+            "engaged_share": float(np.mean(engaged > 0.5)) if engaged.size else 0.0,
+            "max_deflection_m": float(np.max(np.abs(deflection))) if deflection.size else 0.0,
+        }
     return SafetyReport(criteria, bumps, window, seconds)

@@ -202,6 +202,7 @@ def _result(model, run: BackendRun, method: str, wall_s: float) -> SimulationRes
         output_names=list(getattr(model, "output_names", [])),
         output_units=list(getattr(model, "output_units", [])),
         output_descriptions=list(getattr(model, "output_descriptions", [])),
+        output_info=[dict(o) for o in getattr(model, "output_info", [])],
         model=model,
     )
 

@@ -63,6 +63,10 @@ class SimulationResult:
     output_names, output_units, output_descriptions : list of str
         The model's output channels (element forces, wheel loads Q, lateral
         forces Y, Y/Q, sum Y, accelerations; see :meth:`outputs`).
+    output_info : list of dict
+        What each channel is (``quantity``, ``body``, ``side``, ``element``;
+        see :mod:`railsim.output_channels`), from the model or the file;
+        empty for files written before it was stored.
     y : numpy.ndarray or None
         The output channels at the output times, shape (n, n_outputs), once
         computed (:meth:`compute_outputs`) or loaded from a file.
@@ -87,6 +91,7 @@ class SimulationResult:
     output_names: list[str] = field(default_factory=list)
     output_units: list[str] = field(default_factory=list)
     output_descriptions: list[str] = field(default_factory=list)
+    output_info: list[dict] = field(default_factory=list)
     y: np.ndarray | None = None
     event_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     model: object = field(default=None, repr=False, compare=False)
@@ -204,6 +209,7 @@ class SimulationResult:
         self.output_names = list(m.output_names)
         self.output_units = list(m.output_units)
         self.output_descriptions = list(m.output_descriptions)
+        self.output_info = [dict(o) for o in getattr(m, "output_info", [])]
         return self.y
 
     def outputs(self, model=None):
@@ -268,8 +274,11 @@ class SimulationResult:
         if outputs:
             if self.y is None:
                 self.compute_outputs()
+            info = self.output_info if len(self.output_info) == len(self.output_names) else None
             for j, name in enumerate(self.output_names):
                 attrs = {"units": self.output_units[j], "long_name": self.output_descriptions[j], "kind": "output"}
+                if info is not None:  # what the channel is, as the model says (railsim.output_channels)
+                    attrs.update({k: str(info[j].get(k, "")) for k in OUTPUT_INFO_KEYS})
                 data[name] = (("time",), self.y[:, j].astype(dtype), attrs)
         if self.event_t.size:
             coords["event"] = ("event", np.arange(self.event_t.size))
@@ -357,9 +366,27 @@ class SimulationResult:
                 output_names=[str(n) for n in out_names],
                 output_units=[str(ds[n].attrs.get("units", "")) for n in out_names],
                 output_descriptions=[str(ds[n].attrs.get("long_name", "")) for n in out_names],
+                output_info=[_stored_output_info(ds[n], str(n)) for n in out_names]
+                if all("quantity" in ds[n].attrs for n in out_names)
+                else [],
                 y=np.column_stack([ds[n].values.astype(float) for n in out_names]) if out_names else None,
                 attrs=extra,
             )
+
+
+#: What each stored output channel says of itself besides its unit and description (railsim.output_channels).
+OUTPUT_INFO_KEYS = ("quantity", "body", "side", "element")
+
+
+def _stored_output_info(variable, name: str) -> dict:
+    """The ``output_info`` entry of an output channel read from a file."""
+    a = variable.attrs
+    return {
+        "name": name,
+        "unit": str(a.get("units", "")),
+        "description": str(a.get("long_name", "")),
+        **{k: str(a.get(k, "")) for k in OUTPUT_INFO_KEYS},
+    }
 
 
 def _engine(path: str | Path) -> str:

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import railsim
+from modelgen.system import OUTPUT_QUANTITIES
 from railsim.equilibrium import equilibrium, initial_state
+from railsim.output_channels import info_from_names, output_info, wheel_channels
 from railsim.safety import prudhomme_limit, safety_quotients
 from railsim.simulate import MAX_DEFAULT_ROWS, SimulationResult, default_output_dt, simulate
 
@@ -42,6 +44,38 @@ def test_channel_names_follow_the_interface_contract(steady550):
     assert units["Q_L1"] == "N" and units["YQ_L1"] == "1" and units["ay_w1"] == "m/s^2" and units["Msp_R4"] == "N m"
     listed = {o["name"]: o for o in model.info()["outputs"]}  # railsim info lists them too
     assert listed["sumY_3"]["unit"] == "N" and "track-shifting" in listed["sumY_3"]["description"]
+
+
+def test_every_channel_says_what_it_is_and_what_it_belongs_to(steady550):
+    """The derivation's metadata: 8 wheels x 7 wheel quantities, 4 track-shifting forces, 46 element forces
+    of which the 2 bump stops also give a deflection and an engaged flag, 10 accelerations (y of 7 bodies,
+    z of 3)."""
+    model, _ = steady550
+    info = model.output_info
+    assert [i["name"] for i in info] == model.output_names
+    assert {i["quantity"] for i in info} == set(OUTPUT_QUANTITIES)
+    counts = {q: sum(i["quantity"] == q for i in info) for q in OUTPUT_QUANTITIES}
+    assert all(counts[q] == 8 for q in OUTPUT_QUANTITIES[3:10])  # per wheel
+    assert counts["track-shifting force"] == 4
+    assert counts["element force"] == 46 and counts["element deflection"] == counts["element engaged"] == 2
+    assert counts["lateral acceleration"] == 7 and counts["vertical acceleration"] == 3
+    loads = wheel_channels(model, "wheel load")
+    assert list(loads) == [(f"w{i}", s) for i in range(1, 5) for s in "LR"]
+    assert model.output_names[loads[("w3", "R")]] == "Q_R3"
+    by_name = {i["name"]: i for i in info}
+    assert (by_name["F_yzd2_engaged"]["element"], by_name["sumY_4"]["body"], by_name["az_c"]["body"]) == (
+        "F_yzd2",
+        "w4",
+        "c",
+    )
+
+
+def test_the_naming_fallback_rebuilds_the_metadata_of_the_vehicle(steady550):
+    """Files written before the channels said what they are: their entries are rebuilt from the names, and for
+    the vehicle's naming that gives back exactly what the derivation says."""
+    model, _ = steady550
+    rebuilt = info_from_names(model.output_names, model.output_units, model.output_descriptions)
+    assert rebuilt == model.output_info
 
 
 @pytest.mark.parametrize("aero", ["none", "steady"])
@@ -161,6 +195,11 @@ def test_results_store_each_state_once_with_units_and_outputs(tmp_path):
     q = model.output_names.index("Q_R2")
     assert np.allclose(back.y[:, q], r.y[:, q], rtol=1e-6)
     assert back.output_units[q] == "N"
+    assert back.output_info == model.output_info  # what each channel is travels with the file
+    older = SimulationResult.load(small)
+    older.output_info = []  # a file written before the channels said what they are
+    assert output_info(older) == model.output_info
+    assert safety_quotients(older).as_dict() == safety_quotients(back).as_dict()
 
 
 def test_default_output_interval_keeps_a_300_s_run_under_50_mb():
