@@ -103,8 +103,8 @@ class VehicleModel(CompiledODE):
             "parameters": [{**self.parameter_info[n], "value": self.params[n]} for n in self.param_names],
             "tables": [{k: t[k] for k in ("name", "kind", "source", "description")} for t in self.metadata["tables"]],
             "outputs": [
-                {"name": n, "unit": u, "description": d}
-                for n, u, d in zip(self.output_names, self.output_units, self.output_descriptions)
+                {k: o.get(k, "") for k in ("name", "unit", "description", "quantity", "body", "side", "element")}
+                for o in self.output_info
             ],
             "contact": self.contact_table.description if self.contact_table else None,
             "aero": self.aero,

@@ -44,6 +44,11 @@ def test_channel_names_follow_the_interface_contract(steady550):
     assert units["Q_L1"] == "N" and units["YQ_L1"] == "1" and units["ay_w1"] == "m/s^2" and units["Msp_R4"] == "N m"
     listed = {o["name"]: o for o in model.info()["outputs"]}  # railsim info lists them too
     assert listed["sumY_3"]["unit"] == "N" and "track-shifting" in listed["sumY_3"]["description"]
+    assert (listed["YQ_R2"]["quantity"], listed["YQ_R2"]["body"], listed["YQ_R2"]["side"]) == (
+        "derailment quotient",
+        "w2",
+        "R",
+    )
 
 
 def test_every_channel_says_what_it_is_and_what_it_belongs_to(steady550):
