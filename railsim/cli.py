@@ -208,11 +208,11 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="states, parameters with units and sources, model hash", epilog=EPILOG)
     add_vehicle_options(info)
-    info.add_argument("--aero", default="steady", choices=["none", "steady", "unsteady"])
+    info.add_argument("--aero", choices=["none", "steady", "unsteady"], help=AERO_HELP.format("steady"))
     sim = sub.add_parser("simulate", help="simulate the vehicle at one speed", epilog=EPILOG)
     add_vehicle_options(sim)
     sim.add_argument("--speed", type=float, required=True, metavar="KMH", help="speed [km/h]")
-    sim.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
+    sim.add_argument("--aero", help=AERO_HELP.format("steady"))
     sim.add_argument("--t-end", type=float, default=10.0, metavar="S", help="simulated time [s]")
     sim.add_argument("--dt", type=float, default=1e-4, metavar="S", help="RK4 step [s]")
     sim.add_argument("--method", default="rk4", help="rk4, dopri5, radau, bdf or lsoda")
@@ -239,7 +239,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     st = sub.add_parser("stability", help="eigenvalues versus speed and the linear critical speed", epilog=EPILOG)
     add_vehicle_options(st)
-    st.add_argument("--aero", default="none", help="aerodynamic loads: none or steady (unsteady: the mean load)")
+    st.add_argument("--aero", help=AERO_HELP.format("none") + " (unsteady: the mean load)")
     st.add_argument("--speeds", default="100:1500:25", metavar="A:B:STEP", help="speed sweep [km/h]")
     st.add_argument("--plot", metavar="FILE", help="root locus, damping ratios and the critical mode shape")
     st.add_argument(
@@ -254,7 +254,7 @@ def _parser() -> argparse.ArgumentParser:
         "critical-speed", help="nonlinear critical speed: where the hunting cycle disappears", epilog=EPILOG
     )
     add_vehicle_options(cs)
-    cs.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
+    cs.add_argument("--aero", help=AERO_HELP.format("steady"))
     cs.add_argument("--method", default="path", help="path (the paper's), ramp, shooting or all")
     cs.add_argument("--start-kmh", type=float, default=550.0, help="speed where the hunting cycles are looked for")
     cs.add_argument("--min-kmh", type=float, default=150.0, help="lowest speed followed")
@@ -265,7 +265,7 @@ def _parser() -> argparse.ArgumentParser:
         "bifurcation", help="hunting amplitudes versus speed (Fig. 8), stable and unstable", epilog=EPILOG
     )
     add_vehicle_options(bf)
-    bf.add_argument("--aero", default="steady", help="aerodynamic loads: none, steady or unsteady")
+    bf.add_argument("--aero", help=AERO_HELP.format("steady"))
     bf.add_argument("--speeds", default="300:600:20", metavar="A:B:STEP", help="speeds [km/h]")
     bf.add_argument("--no-shooting", action="store_true", help="path following only (no unstable branch)")
     bf.add_argument("--plot", metavar="FILE", help="the diagram: wheelsets, frames, car body")
@@ -307,6 +307,19 @@ def _contact(args):
     return (wheel or DEFAULT_PAIR[0], rail or DEFAULT_PAIR[1])
 
 
+#: Aerodynamic loads of each command when ``--aero`` is not given (a vehicle without them runs with none).
+DEFAULT_AERO = {
+    "info": "steady",
+    "simulate": "steady",
+    "stability": "none",
+    "critical-speed": "steady",
+    "bifurcation": "steady",
+    "lyapunov": "unsteady",
+}
+#: Help of every ``--aero`` option, with the command's default.
+AERO_HELP = "aerodynamic loads: none, steady or unsteady (default {}; none for a vehicle without them)"
+
+
 def _load(args) -> object:
     """The vehicle for a command: aerodynamic mode, spec, contact, track and ``--param``/``--params`` overrides.
 
@@ -316,7 +329,8 @@ def _load(args) -> object:
     from railsim.parameters import check_parameter
     from railsim.vehicle import AERO_MODES, load_vehicle
 
-    aero = getattr(args, "aero", "steady")
+    given = getattr(args, "aero", None)
+    aero = DEFAULT_AERO.get(args.command, "steady") if given is None else given
     if aero not in AERO_MODES:
         raise UsageError(f"--aero must be none, steady or unsteady, got {aero!r}")
     sources = parse_param_sources(args.param, args.params)
@@ -329,7 +343,15 @@ def _load(args) -> object:
     contact = _contact(args)
     track = _track(args)
     spec = getattr(args, "spec", None)
-    model = load_vehicle(aero=aero, contact=contact, track=track, **({"spec": spec} if spec else {}))
+    model = load_vehicle(aero="none", contact=contact, track=track, **({"spec": spec} if spec else {}))
+    if model.has_aero:
+        model.set_aero(aero)
+    elif given not in (None, "none"):
+        raise UsageError(
+            f"--aero {given}: the vehicle {model.name!r} has no aerodynamic loads (no parameters k_steady, "
+            "k_unsteady); use --aero none"
+        )
+    args.aero = model.aero  # what the command prints and reports
     for k, (v, source) in sources.items():
         if k not in model.params:
             raise UsageError(f"{source}: unknown parameter {k!r} (see `railsim info`)")

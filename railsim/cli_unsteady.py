@@ -10,7 +10,17 @@ from pathlib import Path
 
 import numpy as np
 
-from railsim.cli import UsageError, _check_speed, _cycle_json, _kmh, _load, _mm, check_disturbance, print_json
+from railsim.cli import (
+    AERO_HELP,
+    UsageError,
+    _check_speed,
+    _cycle_json,
+    _kmh,
+    _load,
+    _mm,
+    check_disturbance,
+    print_json,
+)
 from railsim.limits import check_steps
 from railsim.output_paths import PLOT_SUFFIXES, check_output_file
 from railsim.state_roles import lateral_displacements
@@ -168,7 +178,7 @@ def add_lyapunov_parser(sub, vehicle_options, epilog: str | None = None) -> None
     ly = sub.add_parser("lyapunov", help="Lyapunov exponents (Benettin on the variational equations)", epilog=epilog)
     vehicle_options(ly)
     ly.add_argument("--speed", type=float, required=True, metavar="KMH", help="speed [km/h]")
-    ly.add_argument("--aero", default="unsteady", help="aerodynamic loads: none, steady or unsteady")
+    ly.add_argument("--aero", help=AERO_HELP.format("unsteady"))
     ly.add_argument("--k", default="3", help="number of exponents, or 'full' for the whole spectrum")
     ly.add_argument("--t-end", type=float, default=40.0, metavar="S", help="end time of the run [s]")
     ly.add_argument("--t-transient", type=float, default=10.0, metavar="S", help="transient not averaged [s]")
