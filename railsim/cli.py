@@ -422,9 +422,9 @@ def cmd_simulate(args) -> int:
     from railsim.equilibrium import initial_state
     from railsim.output_channels import output_info
     from railsim.safety import safety_quotients
-    from railsim.simulate import METHODS, POINCARE_SECTION, Event, default_output_dt, simulate
+    from railsim.simulate import METHODS, default_output_dt, poincare_section, simulate
     from railsim.simulation_plots import poincare_crossings, write_simulation_plots
-    from railsim.state_roles import lateral_displacements, wheelset_lateral
+    from railsim.state_roles import lateral_displacements, leading_wheelset_lateral
 
     _check_speed("--speed", args.speed)
     if args.method not in METHODS:
@@ -444,8 +444,8 @@ def cmd_simulate(args) -> int:
     model = _load(args)
     model.params["V"] = args.speed / 3.6
     x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
-    lead = wheelset_lateral(model)[0]  # y_w1 of the paper vehicle
-    events = [Event(lead, POINCARE_SECTION.value, POINCARE_SECTION.direction)] if args.method == "dopri5" else None
+    lead = leading_wheelset_lateral(model)  # y_w1 of the paper vehicle
+    events = [poincare_section(model)] if args.method == "dopri5" else None
     res = simulate(
         model,
         t_end=args.t_end,

@@ -41,11 +41,11 @@ import numpy as np
 
 from railsim.analysis.signals import crossing_frequency
 from railsim.errors import NumericalError
-from railsim.state_roles import StateRoles, bogie_dofs, state_roles, wheelset_lateral
+from railsim.state_roles import StateRoles, bogie_dofs, leading_wheelset_lateral, state_roles
 
 # The lateral displacements reported at every point (the paper's Fig. 8) are those of the model's state roles
 # (railsim.state_roles.lateral_displacements: wheelsets, frames, car body); the frequency is that of y_w1, the
-# first wheelset's lateral displacement (_lead: for another vehicle, its first wheelset's).
+# first wheelset's lateral displacement (railsim.state_roles.leading_wheelset_lateral).
 
 
 class NoHuntingError(NumericalError):
@@ -190,7 +190,7 @@ def settle(
             raise NoHuntingError(f"the run at {3.6 * model.params['V']:.1f} km/h stopped: {r.message}")
         x, t = r.x[-1].copy(), float(r.t[-1])
         if forcing_period is None:
-            amps, y1 = _amplitudes(model, r.x), r.dof(_lead(model))
+            amps, y1 = _amplitudes(model, r.x), r.dof(leading_wheelset_lateral(model))
         else:
             amps, y1 = _self_excited(model, r, forcing_period)
         size = max(amps[n] for n in state_roles(model).lateral("wheelset"))
@@ -229,7 +229,7 @@ def _self_excited(model, r, period: float) -> tuple[dict[str, float], np.ndarray
     cols = [model.state_index(n) for n in lateral]
     _, _, rest = synchronous_split(r.t, r.x[:, cols], period)
     amps = np.sqrt(2.0) * np.sqrt(np.mean(rest**2, axis=0))
-    return {n: float(a) for n, a in zip(lateral, amps)}, rest[:, lateral.index(_lead(model))]
+    return {n: float(a) for n, a in zip(lateral, amps)}, rest[:, lateral.index(leading_wheelset_lateral(model))]
 
 
 @dataclass
@@ -318,7 +318,7 @@ def path_following(
     if speeds.size < 1 or np.any(np.diff(speeds) >= 0):
         raise ValueError("path_following: speeds must be a non-empty decreasing sequence")
     saved = model.params["V"]
-    lead = _lead(model)
+    lead = leading_wheelset_lateral(model)
     branch: list[CycleSample] = []
     x, ref = np.asarray(x_cycle, dtype=float), None
     hi = lo = None
@@ -585,7 +585,7 @@ def _run_on(model, x, seconds: float, dt: float = 1e-4) -> tuple[float, np.ndarr
     from railsim.simulate import simulate
 
     r = simulate(model, t_end=seconds, x0=x, dt=dt, output_dt=5e-4)
-    return crossing_frequency(r.t, r.dof(_lead(model))), r.x[-1].copy()
+    return crossing_frequency(r.t, r.dof(leading_wheelset_lateral(model))), r.x[-1].copy()
 
 
 # ---------------------------------------------------------------------------
@@ -610,7 +610,7 @@ def _disturbances(model, x_eq):
     of the state roles.
     """
     x3 = np.array(x_eq, dtype=float)
-    x3[model.state_index(_lead(model))] += 3e-3
+    x3[model.state_index(leading_wheelset_lateral(model))] += 3e-3
     bogies = bogie_dofs(model)
     out = []
     if bogies:
@@ -618,11 +618,6 @@ def _disturbances(model, x_eq):
     if len(bogies) >= 2:
         out.append(("both bogies 7 mm / 3 mrad", bogie_disturbance(model, x_eq, bogies=tuple(sorted(bogies)))))
     return [*out, ("wheelset 1 by 3 mm", x3)]
-
-
-def _lead(model) -> str:
-    """The lateral displacement of the first wheelset (the paper's y_w1): the frequency and section of a cycle."""
-    return wheelset_lateral(model)[0]
 
 
 def _window(branch: HuntingBranch) -> float:

@@ -202,8 +202,8 @@ def _powell(res: _Residual, tol: float, max_iter: int) -> np.ndarray:
 def initial_state(model, *, disturbance: float = 3e-3, state: str | None = None, x_eq=None) -> np.ndarray:
     """The equilibrium plus ``disturbance`` [m] on ``state`` (default: the lateral displacement of the first
     wheelset in the model's state roles, y_w1 of the paper vehicle, by 3 mm)."""
-    from railsim.state_roles import wheelset_lateral
+    from railsim.state_roles import leading_wheelset_lateral
 
     x = equilibrium(model) if x_eq is None else np.asarray(x_eq, dtype=float).copy()
-    x[model.state_index(state or wheelset_lateral(model)[0])] += disturbance
+    x[model.state_index(state or leading_wheelset_lateral(model))] += disturbance
     return x

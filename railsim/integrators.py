@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railsim.state_roles import leading_wheelset_lateral, wheelset_lateral
+
 #: The integrators, by the name :func:`railsim.simulate.simulate` takes.
 METHODS = ("rk4", "dopri5", "radau", "bdf", "lsoda")
 #: RK4 step when none is given [s].
@@ -49,6 +51,11 @@ class Event:
 
 #: The paper's Poincaré section: y_w1 = 0 crossed with y_w1 decreasing.
 POINCARE_SECTION = Event("y_w1", 0.0, -1)
+
+
+def poincare_section(model) -> Event:
+    """:data:`POINCARE_SECTION` on ``model``'s first wheelset (y_w1 of the paper's vehicle)."""
+    return Event(leading_wheelset_lateral(model), POINCARE_SECTION.value, POINCARE_SECTION.direction)
 
 
 @dataclass(frozen=True)
@@ -419,18 +426,9 @@ def _progress(done: float, total: float, start: float, enabled: bool) -> None:
 
 
 def _wheelset_columns(model) -> list[int]:
-    """State indices of the wheelsets' lateral displacements (the flange-limit check).
-
-    From the derivation's state roles: the ``y`` positions of the bodies that
-    run on a wheel–rail contact (the metadata's ``wheelsets``); none for a
-    model without them.
-    """
-    wheelsets = set(getattr(model, "metadata", {}).get("wheelsets", []))
-    return [
-        k
-        for k, info in enumerate(getattr(model, "state_info", []))
-        if info["kind"] == "position" and info["dof"] == "y" and info["body"] in wheelsets
-    ]
+    """State indices of the wheelsets' lateral displacements (the flange-limit check; none for a model
+    without wheelsets), from the model's state roles (:func:`railsim.state_roles.wheelset_lateral`)."""
+    return [model.state_index(n) for n in wheelset_lateral(model)]
 
 
 def _flange_check(model, X: np.ndarray, t: np.ndarray, limit: float | None) -> tuple[int, str] | None:

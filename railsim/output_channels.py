@@ -24,6 +24,11 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 
+#: The fields of a channel's entry: what the model records of it (its unit, description and role).
+OUTPUT_FIELDS = ("name", "unit", "description", "quantity", "body", "side", "element")
+#: The fields that say what a channel is (stored as attributes of its variable in result files).
+ROLE_FIELDS = OUTPUT_FIELDS[3:]
+
 #: Name prefix of each per-wheel channel in the vehicle's naming (the fallback only).
 _WHEEL_PREFIXES = {
     "Q": "wheel load",
@@ -40,15 +45,7 @@ _ACCELERATION = re.compile(r"^a([yz])_(\w+)$")
 
 
 def _entry(name: str, unit: str, description: str, quantity: str, body="", side="", element="") -> dict:
-    return {
-        "name": name,
-        "unit": unit,
-        "description": description,
-        "quantity": quantity,
-        "body": body,
-        "side": side,
-        "element": element,
-    }
+    return dict(zip(OUTPUT_FIELDS, (name, unit, description, quantity, body, side, element), strict=True))
 
 
 def info_from_names(

@@ -91,6 +91,12 @@ def state_label(name: str, si_unit: str | None = None) -> str:
     return f"{name} [{unit}]" if unit else name
 
 
+def _rate_label(name: str, si_unit: str | None) -> str:
+    """Axis label of the time derivative of a state that has no velocity state, e.g. ``dy_hxL1/dt [mm/s]``."""
+    _, unit = display_unit(si_unit)
+    return f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
+
+
 def _scaled(values, si_unit: str | None) -> np.ndarray:
     """SI values of a state of SI unit ``si_unit`` in its plot unit."""
     return display_unit(si_unit)[0] * np.asarray(values, dtype=float)
@@ -155,8 +161,7 @@ def plot_time_histories(
         if vname is not None:
             v, vlabel = _scaled(result.dof(vname), si.get(vname)), state_label(vname, si.get(vname))
         else:
-            _, unit = display_unit(si.get(name))
-            v, vlabel = np.gradient(y, result.t), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
+            v, vlabel = np.gradient(y, result.t), _rate_label(name, si.get(name))
         axes[row, 0].plot(result.t, y, lw=0.7)
         axes[row, 0].set_ylabel(state_label(name, si.get(name)))
         if zoom:
@@ -871,9 +876,8 @@ def plot_body_sections(
                 state_label(vname, si.get(vname)),
             )
         else:
-            _, unit = display_unit(si.get(name))
             rate = np.interp(ts, result.t, np.gradient(result.dof(name), result.t))
-            v, vlabel = _scaled(rate, si.get(name)), f"d{name}/dt [{unit}/s]" if unit else f"d{name}/dt"
+            v, vlabel = _scaled(rate, si.get(name)), _rate_label(name, si.get(name))
         ax.plot(y, v, ".", ms=3, color="k")
         ax.set(xlabel=state_label(name, si.get(name)), ylabel=vlabel, title=body)
         ax.grid(alpha=0.3)

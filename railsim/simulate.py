@@ -36,6 +36,7 @@ from railsim.integrators import (
     Event,
     IntegrationOptions,
     integrate,
+    poincare_section,
 )
 from railsim.simulation_result import SimulationResult
 
@@ -50,6 +51,7 @@ __all__ = [
     "Event",
     "SimulationResult",
     "default_output_dt",
+    "poincare_section",
     "simulate",
 ]
 

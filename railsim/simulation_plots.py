@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from railsim.state_roles import state_roles, wheelset_lateral
+from railsim.state_roles import leading_wheelset_lateral, state_roles
 
 #: The first part of a run taken as transient in sections and maps (a fraction of the simulated time).
 SETTLING_FRACTION = 0.5
@@ -245,7 +245,7 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
     d = Path(directory)
     names = result.state_names
     si = state_units(result)
-    lead = wheelset_lateral(result)[0]  # the paper's y_w1: the section and the spectrum are of it
+    lead = leading_wheelset_lateral(result)  # the paper's y_w1: the section and the spectrum are of it
     plots = [str(plot_time_histories(result, d / "time_histories.png", window=window, zoom=ZOOM_S))]
     plots.append(str(plot_spectra({aero: result}, d / f"spectrum_{lead}.png", name=lead, window=window)))
     t_start = settled_start(result, window)
@@ -294,7 +294,7 @@ def _combination_spectrum(result, model, window: float, d: Path) -> list[str]:
     from railsim.plots import plot_combination_spectrum
 
     sel = result.window(window)
-    lead = wheelset_lateral(result)[0]
+    lead = leading_wheelset_lateral(result)
     t, y = result.t[sel], result.dof(lead)[sel]
     try:
         peaks = combination_peaks(t, y, model.params["f_a"])

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from railsim.output_channels import ROLE_FIELDS
+
 
 @dataclass
 class SimulationResult:
@@ -278,7 +280,7 @@ class SimulationResult:
             for j, name in enumerate(self.output_names):
                 attrs = {"units": self.output_units[j], "long_name": self.output_descriptions[j], "kind": "output"}
                 if info is not None:  # what the channel is, as the model says (railsim.output_channels)
-                    attrs.update({k: str(info[j].get(k, "")) for k in OUTPUT_INFO_KEYS})
+                    attrs.update({k: str(info[j].get(k, "")) for k in ROLE_FIELDS})
                 data[name] = (("time",), self.y[:, j].astype(dtype), attrs)
         if self.event_t.size:
             coords["event"] = ("event", np.arange(self.event_t.size))
@@ -374,10 +376,6 @@ class SimulationResult:
             )
 
 
-#: What each stored output channel says of itself besides its unit and description (railsim.output_channels).
-OUTPUT_INFO_KEYS = ("quantity", "body", "side", "element")
-
-
 def _stored_output_info(variable, name: str) -> dict:
     """The ``output_info`` entry of an output channel read from a file."""
     a = variable.attrs
@@ -385,7 +383,7 @@ def _stored_output_info(variable, name: str) -> dict:
         "name": name,
         "unit": str(a.get("units", "")),
         "description": str(a.get("long_name", "")),
-        **{k: str(a.get(k, "")) for k in OUTPUT_INFO_KEYS},
+        **{k: str(a.get(k, "")) for k in ROLE_FIELDS},
     }
 
 

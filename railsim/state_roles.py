@@ -6,9 +6,10 @@ and SI unit; ``model.metadata["wheelsets"]``; the Jacobian sparsity), a
 computed it), or a :class:`StateRoles`.
 Out: :class:`StateRoles` (:func:`state_roles`) and the selections the
 analyses and figures use: :func:`lateral_displacements` (the paper's Fig. 8
-DOFs), :func:`wheelset_lateral`, :func:`bogie_dofs`, :func:`vehicle_dofs`
-(the paper's numbering of 17 DOFs), :func:`damper_states`, the velocity of a
-position (:meth:`StateRoles.velocity_of`) and :func:`is_rotation`.
+DOFs), :func:`wheelset_lateral`, :func:`leading_wheelset_lateral` (the
+paper's y_w1), :func:`bogie_dofs`, :func:`vehicle_dofs` (the paper's
+numbering of 17 DOFs), the velocity of a position
+(:meth:`StateRoles.velocity_of`) and :func:`is_rotation`.
 
 Bodies. The wheelsets are the metadata's ``wheelsets`` (the bodies of the
 wheel–rail contacts; without that entry the bodies with a spin state).  The
@@ -309,9 +310,14 @@ def wheelset_lateral(source) -> tuple[str, ...]:
     return state_roles(source).lateral("wheelset")
 
 
-def damper_states(source) -> tuple[str, ...]:
-    """The internal states of the series dampers (displacements along the element's axis [m]), in state order."""
-    return state_roles(source).of_kind("internal")
+def leading_wheelset_lateral(source) -> str:
+    """The lateral displacement [m] of the first wheelset in state order: the paper's y_w1, the DOF whose
+    frequency, spectrum, Poincaré section and disturbance the analyses report; KeyError for a model without
+    wheelsets."""
+    lateral = wheelset_lateral(source)
+    if not lateral:
+        raise KeyError("the model has no wheelset with a lateral displacement")
+    return lateral[0]
 
 
 def bogie_dofs(source) -> dict[int, tuple[tuple[str, ...], tuple[str, ...]]]:

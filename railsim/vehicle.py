@@ -23,6 +23,7 @@ import numpy as np
 from modelgen.model import CompiledODE
 from railsim.contact.geometry import Track
 from railsim.contact.tables import ContactTable, conical_table
+from railsim.output_channels import OUTPUT_FIELDS
 
 if TYPE_CHECKING:
     from modelgen.generated import SpecSource
@@ -102,10 +103,7 @@ class VehicleModel(CompiledODE):
             "states": self.state_names,
             "parameters": [{**self.parameter_info[n], "value": self.params[n]} for n in self.param_names],
             "tables": [{k: t[k] for k in ("name", "kind", "source", "description")} for t in self.metadata["tables"]],
-            "outputs": [
-                {k: o.get(k, "") for k in ("name", "unit", "description", "quantity", "body", "side", "element")}
-                for o in self.output_info
-            ],
+            "outputs": [{k: o.get(k, "") for k in OUTPUT_FIELDS} for o in self.output_info],
             "contact": self.contact_table.description if self.contact_table else None,
             "aero": self.aero,
             "jacobian_nonzeros": int(self.jacobian_sparsity().nnz),
