@@ -39,7 +39,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from modelgen.cython_code import PYX_TEMPLATE, pyx_source
-from modelgen.flags import COMPILE_ARGS, DEFAULT_CHUNK
+from modelgen.flags import COMPILE_ARGS, DEFAULT_CHUNK, LINK_ARGS
 
 if TYPE_CHECKING:  # SymPy is imported only to emit code, not to load a cached module
     from modelgen.system import ExplicitSystem
@@ -211,6 +211,7 @@ def compile_extension(pyx_file: Path, module: str, build_dir: Path) -> Path:
         sources=[str(pyx_file)],
         include_dirs=[str(pyx_file.parent), str(RUNTIME_DIR)],
         extra_compile_args=list(COMPILE_ARGS),
+        extra_link_args=list(LINK_ARGS),
     )
     log = io.StringIO()
     try:

@@ -77,6 +77,67 @@ cdef extern from "rt.h":
         double *f_minus
     void rt_tangent_rhs(double t, const double *X, const double *p, const rt_context *ctx,
                         double *w, double *dX) noexcept nogil
+    ctypedef struct rt_ens_watch:
+        int n_watch
+        const int *watch
+        int n_guard
+        const int *guard
+        double flange_limit
+        double diverge_limit
+        rt_rhs_fn outputs
+        int n_outputs
+        int n_load
+        const int *load
+        double lift_load
+        long check_every
+        int section
+        int section_direction
+        long strobe_every
+        long record_from
+        long max_sections
+        long max_strobe
+    ctypedef struct rt_ens_io:
+        int n_members
+        int n
+        int n_params
+        int work_size
+        const double *p
+        const double *section_value
+        const int *section_state
+        double *t
+        double *x
+        double *carry
+        int *status
+        long *steps
+        long *n_sec
+        double *sec_t
+        double *sec_x
+        double *sec_range
+        long *n_strobe
+        double *strobe_t
+        double *strobe_x
+        double *rec_min
+        double *rec_max
+        double *ctrl
+        long *n_rhs
+    ctypedef struct rt_ens_job:
+        rt_rhs_fn f
+        const rt_context *ctx
+        const rt_ens_watch *W
+        const rt_ens_io *io
+        double t0
+        double dt
+        long nsteps
+        double t_end
+        double rtol
+        double atol
+        double hmax
+        double check_dt
+        double record_t
+        long max_steps
+    long RT_ENS_CARRY(long n, long n_watch) noexcept nogil
+    int rt_ens_rk4(const rt_ens_job *J, int n_threads) noexcept nogil
+    int rt_ens_dopri5(const rt_ens_job *J, int n_threads) noexcept nogil
 
 cdef extern from "{c_file}":
     int MODEL_N_STATES
@@ -477,6 +538,145 @@ cdef class CompiledModel:
         return self._dopri5_loop(model_rhs, &self._ctx, MODEL_N_STATES, MODEL_N_STATES, t0, x, t_end, rtol, atol,
                                  out_dt, ev_list, terminal, max_steps, _step_control(ctrl, h0), hmax,
                                  rows, max_events, MODEL_N_STATES)
+
+    # -- ensembles -----------------------------------------------------------
+    @property
+    def work_size(self):
+        return MODEL_WORK_SIZE
+
+    def ensemble_carry_size(self, int n_watch):
+        \"\"\"Doubles of per-member carry of an ensemble run that watches ``n_watch`` states.\"\"\"
+        return RT_ENS_CARRY(MODEL_N_STATES, n_watch)
+
+    def ensemble_advance(self, str method, dict a, dict o):
+        \"\"\"Advance every member of an ensemble in one C call (threads over members); see rt_ens_io in rt.h.
+
+        ``a`` holds the member-major arrays (p, section_value, t, x, carry, status, steps, n_sec, sec_t,
+        sec_x, sec_range, n_strobe, strobe_t, strobe_x, rec_min, rec_max, ctrl, n_rhs, watch, guard,
+        load), written in place; ``o`` the options (see :mod:`railsim.ensemble`, which builds both).
+        \"\"\"
+        if method not in ("rk4", "dopri5"):
+            raise ValueError(f"ensemble method must be rk4 or dopri5, got {{method!r}}")
+        self._check_tables()
+        cdef const double[:, ::1] P = a["p"]
+        cdef const double[::1] sv = a["section_value"]
+        cdef const int[::1] ss = a["section_state"]
+        cdef double[::1] tv = a["t"]
+        cdef double[:, ::1] X = a["x"]
+        cdef double[:, ::1] carry = a["carry"]
+        cdef int[::1] status = a["status"]
+        cdef long[::1] steps = a["steps"]
+        cdef long[::1] n_sec = a["n_sec"]
+        cdef double[:, ::1] sec_t = a["sec_t"]
+        cdef double[:, :, ::1] sec_x = a["sec_x"]
+        cdef double[:, :, ::1] sec_range = a["sec_range"]
+        cdef long[::1] n_strobe = a["n_strobe"]
+        cdef double[:, ::1] strobe_t = a["strobe_t"]
+        cdef double[:, :, ::1] strobe_x = a["strobe_x"]
+        cdef double[:, ::1] rec_min = a["rec_min"]
+        cdef double[:, ::1] rec_max = a["rec_max"]
+        cdef double[:, ::1] ctrl = a["ctrl"]
+        cdef long[::1] n_rhs = a["n_rhs"]
+        cdef const int[::1] watch = a["watch"]
+        cdef const int[::1] guard = a["guard"]
+        cdef const int[::1] load = a["load"]
+        cdef int m = X.shape[0]
+        if m < 1 or X.shape[1] != MODEL_N_STATES or P.shape[0] != m or P.shape[1] != max(MODEL_N_PARAMS, 1):
+            raise ValueError("ensemble arrays: x must be (members, n_states) and p (members, n_params)")
+        if carry.shape[1] != RT_ENS_CARRY(MODEL_N_STATES, watch.shape[0]):
+            raise ValueError("ensemble arrays: carry has the wrong width")
+        if sec_x.shape[0] != m or sec_range.shape[2] != watch.shape[0] or strobe_x.shape[0] != m:
+            raise ValueError("ensemble arrays: sample arrays do not match the members")
+        for k in range(watch.shape[0]):
+            if not 0 <= watch[k] < MODEL_N_STATES:
+                raise ValueError(f"watched state index {{watch[k]}} out of range")
+        for k in range(guard.shape[0]):
+            if not 0 <= guard[k] < MODEL_N_STATES:
+                raise ValueError(f"guarded state index {{guard[k]}} out of range")
+        for k in range(ss.shape[0]):
+            if not -1 <= ss[k] < MODEL_N_STATES:
+                raise ValueError(f"section state index {{ss[k]}} out of range")
+        if ss.shape[0] != m or sv.shape[0] != m:
+            raise ValueError("ensemble arrays: one section state and value per member")
+        for k in range(load.shape[0]):
+            if not 0 <= load[k] < MODEL_N_OUTPUTS:
+                raise ValueError(f"wheel-load output index {{load[k]}} out of range")
+        cdef rt_ens_watch W
+        cdef rt_ens_io io
+        cdef rt_ens_job J
+        cdef int dummy_i = 0
+        W.n_watch = watch.shape[0]
+        W.watch = &dummy_i
+        if watch.shape[0] > 0:
+            W.watch = &watch[0]
+        W.n_guard = guard.shape[0]
+        W.guard = &dummy_i
+        if guard.shape[0] > 0:
+            W.guard = &guard[0]
+        W.flange_limit = o["flange_limit"]
+        W.diverge_limit = o["diverge_limit"]
+        W.outputs = NULL
+        W.load = &dummy_i
+        if load.shape[0] > 0:
+            W.outputs = model_outputs
+            W.load = &load[0]
+        W.n_outputs = max(MODEL_N_OUTPUTS, 1)
+        W.n_load = load.shape[0]
+        W.lift_load = o["lift_load"]
+        W.check_every = o["check_every"] if load.shape[0] > 0 else 0
+        W.section = o["section"]
+        W.section_direction = o["section_direction"]
+        W.strobe_every = o["strobe_every"]
+        W.record_from = o["record_from"]
+        W.max_sections = sec_t.shape[1]
+        W.max_strobe = strobe_t.shape[1]
+        io.n_members = m
+        io.n = MODEL_N_STATES
+        io.n_params = P.shape[1]
+        io.work_size = MODEL_WORK_SIZE
+        io.p = &P[0, 0]
+        io.section_value = &sv[0]
+        io.section_state = &ss[0]
+        io.t = &tv[0]
+        io.x = &X[0, 0]
+        io.carry = &carry[0, 0]
+        io.status = &status[0]
+        io.steps = &steps[0]
+        io.n_sec = &n_sec[0]
+        io.sec_t = &sec_t[0, 0]
+        io.sec_x = &sec_x[0, 0, 0]
+        io.sec_range = &sec_range[0, 0, 0]
+        io.n_strobe = &n_strobe[0]
+        io.strobe_t = &strobe_t[0, 0]
+        io.strobe_x = &strobe_x[0, 0, 0]
+        io.rec_min = &rec_min[0, 0]
+        io.rec_max = &rec_max[0, 0]
+        io.ctrl = &ctrl[0, 0]
+        io.n_rhs = &n_rhs[0]
+        J.f = model_rhs
+        J.ctx = &self._ctx
+        J.W = &W
+        J.io = &io
+        J.t0 = o["t0"]
+        J.dt = o["dt"]
+        J.nsteps = o["nsteps"]
+        J.t_end = o["t_end"]
+        J.rtol = o["rtol"]
+        J.atol = o["atol"]
+        J.hmax = o["hmax"]
+        J.check_dt = o["check_dt"]
+        J.record_t = o["record_t"]
+        J.max_steps = o["max_steps"]
+        cdef int threads = o["threads"]
+        cdef int rc
+        cdef bint dopri = method == "dopri5"
+        with nogil:
+            if dopri:
+                rc = rt_ens_dopri5(&J, threads)
+            else:
+                rc = rt_ens_rk4(&J, threads)
+        if rc != 0:
+            raise MemoryError("ensemble: no memory for the threads' scratch")
 
     # -- the model with its variational equations ---------------------------
     cdef object _tangent_setup(self, x0, Y0, int param, double param_step, rt_tangent *T, rt_context *ctx):

@@ -2,7 +2,8 @@
 
 -O2 and no -ffast-math: fast-math would change the floating-point
 environment (FTZ/DAZ) of the whole process; -fno-math-errno lets sqrt
-compile to one instruction without changing any result.
+compile to one instruction without changing any result; -pthread for the
+runtime's ensemble integrators (threads over trajectories).
 """
 
 COMPILE_ARGS: tuple[str, ...] = (
@@ -13,7 +14,11 @@ COMPILE_ARGS: tuple[str, ...] = (
     "-fno-math-errno",
     "-Wno-unused-function",
     "-Wno-unused-variable",
+    "-pthread",
 )
+
+#: Linker flags of every compiled model.
+LINK_ARGS: tuple[str, ...] = ("-pthread",)
 
 #: Statements per generated C function before it is split (compile time grows super-linearly with length).
 DEFAULT_CHUNK = 1000

@@ -837,4 +837,397 @@ static void rt_tangent_rhs(double t, const double *X, const double *p, const rt_
     }
 }
 
+/* ---- ensembles: many trajectories of one model in one call ---------- */
+/* An ensemble is n_members trajectories of the same right-hand side, each
+ * with its own initial state and parameter vector (so several speeds or
+ * disturbances go together), integrated by RK4 (rt_ens_rk4) or DOPRI5
+ * (rt_ens_dopri5) on n_threads POSIX threads that take members one at a
+ * time.  A member's arithmetic is exactly that of one rt_rk4 / rt_dopri5
+ * call, in the same order, so its result does not depend on the number of
+ * threads or their timing.  Each thread has its own scratch (the model's
+ * work array among it); the context (tables) is shared, read only.
+ *
+ * What every trajectory records (rt_ens_watch), in C, while it runs:
+ * - its status: RT_ENS_OK; RT_ENS_DIVERGED (a non-finite state, or a guarded
+ *   state beyond diverge_limit); RT_ENS_FLANGE (a guarded state, the
+ *   wheelsets' lateral displacement, beyond flange_limit: past the flange);
+ *   RT_ENS_LIFT (a wheel-load output below lift_load); RT_ENS_MAX_STEPS and
+ *   RT_ENS_STEP_SMALL (DOPRI5 only).  A member stops at the first of these.
+ * - Poincare samples: the crossings of x[section_state[m]] = section_value[m] in
+ *   section_direction, located on the cubic Hermite interpolant of the
+ *   step (RK4: from the end states and their derivatives, which the next
+ *   step computes anyway; DOPRI5: on its dense output), with the time, the
+ *   whole state and, for each watched state, half its range (max - min)
+ *   over the cycle since the previous crossing.
+ * - stroboscopic samples every strobe_every steps (RK4), and the range of
+ *   every watched state over the record.
+ * Samples and ranges are kept from step record_from on (the steps before
+ * are the settling).  A run may be split into several calls (chunks): the
+ * per-member carry (last state, its derivative, the cycle's running range)
+ * continues the records across calls exactly. */
+#include <pthread.h>
+#include <stdlib.h>
+
+#define RT_ENS_OK 0
+#define RT_ENS_DIVERGED 1
+#define RT_ENS_FLANGE 2
+#define RT_ENS_LIFT 3
+#define RT_ENS_MAX_STEPS 4
+#define RT_ENS_STEP_SMALL 5
+
+typedef struct {
+    int n_watch; const int *watch;      /* states whose ranges are recorded */
+    int n_guard; const int *guard;      /* states bounded by flange_limit */
+    double flange_limit;                /* > 0; <= 0: no flange check */
+    double diverge_limit;               /* > 0; <= 0: no check beyond finiteness */
+    rt_rhs_fn outputs;                  /* the model's outputs (NULL: no wheel-lift check) */
+    int n_outputs;
+    int n_load; const int *load;        /* output channels of the wheel loads */
+    double lift_load;                   /* a wheel load below this [N] is wheel lift */
+    long check_every;                   /* steps between wheel-load checks (RK4) */
+    int section;                        /* state of the Poincare section, -1: none */
+    int section_direction;              /* -1 falling, +1 rising, 0 both */
+    long strobe_every;                  /* steps between stroboscopic samples, 0: none */
+    long record_from;                   /* first step (counted from the run's start) of the record */
+    long max_sections, max_strobe;      /* rows per member */
+} rt_ens_watch;
+
+/* The arrays of one ensemble, member-major (member m's block at m * size).
+ * Carry (per member, RT_ENS_CARRY(n, n_watch) doubles) must be zeroed
+ * before the first call of a run. */
+#define RT_ENS_CARRY(n, n_watch) (2*(long)(n) + 2*(long)(n_watch) + 2)
+typedef struct {
+    int n_members, n, n_params, work_size;
+    const double *p;             /* n_members x n_params */
+    const double *section_value; /* n_members (or NULL: 0) */
+    const int *section_state;    /* n_members: each member's section state (or NULL: W->section) */
+    double *t;                   /* n_members: time reached */
+    double *x;                   /* n_members x n: state (in: start, out: end) */
+    double *carry;               /* n_members x RT_ENS_CARRY */
+    int *status;                 /* n_members, RT_ENS_OK on the first call */
+    long *steps;                 /* n_members: steps taken since the run's start */
+    long *n_sec;                 /* n_members: Poincare samples found (stored: at most max_sections) */
+    double *sec_t;               /* n_members x max_sections */
+    double *sec_x;               /* n_members x max_sections x n */
+    double *sec_range;           /* n_members x max_sections x n_watch */
+    long *n_strobe;              /* n_members */
+    double *strobe_t;            /* n_members x max_strobe */
+    double *strobe_x;            /* n_members x max_strobe x n */
+    double *rec_min, *rec_max;   /* n_members x n_watch */
+    /* DOPRI5 only */
+    double *ctrl;                /* n_members x 3 (step control, as rt_dopri5) */
+    long *n_rhs;                 /* n_members: RHS calls */
+} rt_ens_io;
+
+/* Cubic Hermite interpolation on [0, 1] between (x0, f0 h) and (x1, f1 h). */
+static inline double rt_hermite(double x0, double x1, double d0, double d1, double th)
+{
+    const double th2 = th*th, th3 = th2*th;
+    return (2*th3 - 3*th2 + 1)*x0 + (th3 - 2*th2 + th)*d0 + (-2*th3 + 3*th2)*x1 + (th3 - th2)*d1;
+}
+
+/* Root in [0, 1] of the Hermite cubic of g between g0 and g1 of opposite
+ * sign (slopes dg0, dg1 per unit theta): bisection safeguarding Newton. */
+static double rt_hermite_root(double g0, double g1, double dg0, double dg1)
+{
+    double a = 0.0, b = 1.0, th = g0 / (g0 - g1);
+    for (int it = 0; it < 60; ++it) {
+        const double th2 = th*th;
+        const double g = rt_hermite(g0, g1, dg0, dg1, th);
+        const double dg = (6*th2 - 6*th)*g0 + (3*th2 - 4*th + 1)*dg0 + (-6*th2 + 6*th)*g1 + (3*th2 - 2*th)*dg1;
+        if (g == 0.0) return th;
+        if ((g > 0.0) == (g0 > 0.0)) a = th; else b = th;
+        double next = dg != 0.0 ? th - g/dg : -1.0;
+        if (!(next > a && next < b)) next = 0.5*(a + b);
+        if (fabs(next - th) <= 1e-15) return next;
+        th = next;
+        if (b - a <= 1e-15) break;
+    }
+    return th;
+}
+
+typedef struct {
+    const rt_ens_watch *W;
+    const rt_ens_io *io;
+    int m;
+    double *cmin, *cmax;   /* the cycle's running range (carry) */
+} rt_ens_rec;
+
+/* The section state of member m (-1: none). */
+static inline int rt_ens_section_state(const rt_ens_watch *W, const rt_ens_io *io, int m)
+{
+    return io->section_state ? io->section_state[m] : W->section;
+}
+
+/* Appends a Poincare sample at theta of the step [t, t + h] from (x0, f0) to
+ * (x1, f1), with the cycle's ranges, if the crossing is in the direction. */
+static void rt_ens_section(rt_ens_rec *R, double t, double h, const double *x0, const double *f0,
+                           const double *x1, const double *f1, double value)
+{
+    const rt_ens_watch *W = R->W;
+    const rt_ens_io *io = R->io;
+    const int n = io->n, m = R->m, s = rt_ens_section_state(W, io, m);
+    const double g0 = x0[s] - value, g1 = x1[s] - value;
+    const int up = g0 < 0.0 && g1 >= 0.0, down = g0 > 0.0 && g1 <= 0.0;
+    if (!((up && W->section_direction >= 0) || (down && W->section_direction <= 0))) return;
+    const double th = rt_hermite_root(g0, g1, h*f0[s], h*f1[s]);
+    const long k = io->n_sec[m];
+    if (k < W->max_sections) {
+        double *xs = io->sec_x + ((long)m*W->max_sections + k)*n;
+        double *rg = io->sec_range + ((long)m*W->max_sections + k)*W->n_watch;
+        io->sec_t[(long)m*W->max_sections + k] = t + th*h;
+        for (int i = 0; i < n; ++i) xs[i] = rt_hermite(x0[i], x1[i], h*f0[i], h*f1[i], th);
+        for (int j = 0; j < W->n_watch; ++j) rg[j] = 0.5*(R->cmax[j] - R->cmin[j]);
+    }
+    io->n_sec[m] = k + 1;
+    for (int j = 0; j < W->n_watch; ++j) R->cmin[j] = R->cmax[j] = x1[W->watch[j]];
+}
+
+/* Status of a state against the guards: RT_ENS_OK, _DIVERGED or _FLANGE. */
+static int rt_ens_guard(const rt_ens_watch *W, const double *x, int n)
+{
+    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return RT_ENS_DIVERGED;
+    for (int j = 0; j < W->n_guard; ++j) {
+        const double a = fabs(x[W->guard[j]]);
+        if (W->diverge_limit > 0.0 && a > W->diverge_limit) return RT_ENS_DIVERGED;
+        if (W->flange_limit > 0.0 && a > W->flange_limit) return RT_ENS_FLANGE;
+    }
+    return RT_ENS_OK;
+}
+
+/* RT_ENS_LIFT when a wheel load at (t, x) is below the limit; out: n_outputs scratch. */
+static int rt_ens_lift(const rt_ens_watch *W, rt_rhs_fn outputs, double t, const double *x, const double *p,
+                       const rt_context *ctx, double *w, double *out)
+{
+    if (!outputs || W->n_load == 0) return RT_ENS_OK;
+    outputs(t, x, p, ctx, w, out);
+    for (int j = 0; j < W->n_load; ++j) if (out[W->load[j]] < W->lift_load) return RT_ENS_LIFT;
+    return RT_ENS_OK;
+}
+
+/* Records the state at step `step` (global count) into the record ranges. */
+static void rt_ens_note(rt_ens_rec *R, const double *x)
+{
+    const rt_ens_watch *W = R->W;
+    double *lo = R->io->rec_min + (long)R->m*W->n_watch, *hi = R->io->rec_max + (long)R->m*W->n_watch;
+    for (int j = 0; j < W->n_watch; ++j) {
+        const double v = x[W->watch[j]];
+        if (v < lo[j]) lo[j] = v;
+        if (v > hi[j]) hi[j] = v;
+        if (v < R->cmin[j]) R->cmin[j] = v;
+        if (v > R->cmax[j]) R->cmax[j] = v;
+    }
+}
+
+/* Carry layout: [valid, cycle_started, x_prev (n), f_prev (n), cmin (n_watch), cmax (n_watch)]. */
+static void rt_ens_start_record(rt_ens_rec *R, const double *x)
+{
+    const rt_ens_watch *W = R->W;
+    double *lo = R->io->rec_min + (long)R->m*W->n_watch, *hi = R->io->rec_max + (long)R->m*W->n_watch;
+    for (int j = 0; j < W->n_watch; ++j) lo[j] = hi[j] = R->cmin[j] = R->cmax[j] = x[W->watch[j]];
+}
+
+typedef struct {
+    rt_rhs_fn f;
+    const rt_context *ctx;
+    const rt_ens_watch *W;
+    const rt_ens_io *io;
+    double t0, dt;           /* the run's start time and step: step k is at t0 + k dt */
+    long nsteps;             /* steps in this call */
+    /* DOPRI5 */
+    double t_end, rtol, atol, hmax, check_dt, record_t;
+    long max_steps;
+} rt_ens_job;
+
+/* Scratch doubles per thread. */
+static long rt_ens_scratch(const rt_ens_io *io, const rt_ens_watch *W)
+{
+    return 16L*io->n + io->work_size + W->n_outputs + 16;
+}
+
+/* One member, RK4: rt_rk4's arithmetic, with the watch. */
+static void rt_ens_rk4_member(const rt_ens_job *J, int m, double *scratch)
+{
+    const rt_ens_io *io = J->io;
+    const rt_ens_watch *W = J->W;
+    const int n = io->n;
+    const double dt = J->dt;
+    const double *p = io->p + (long)m*io->n_params;
+    double *x = io->x + (long)m*n;
+    double *carry = io->carry + (long)m*RT_ENS_CARRY(n, W->n_watch);
+    double *x_prev = carry + 2, *f_prev = carry + 2 + n;
+    rt_ens_rec R = { W, io, m, carry + 2 + 2*n, carry + 2 + 2*n + W->n_watch };
+    double *k1 = scratch, *k2 = scratch + n, *k3 = scratch + 2*n, *k4 = scratch + 3*n, *xt = scratch + 4*n;
+    double *w = scratch + 5*n, *out = w + io->work_size;
+    const double value = io->section_value ? io->section_value[m] : 0.0;
+    if (io->status[m] != RT_ENS_OK) return;
+    long step = io->steps[m];
+    const long last = step + J->nsteps;
+    int status = rt_ens_guard(W, x, n);
+    for (; status == RT_ENS_OK && step < last; ++step) {
+        const double t = J->t0 + step*dt;
+        int finite = 1;
+        J->f(t, x, p, J->ctx, w, k1);
+        if (step >= W->record_from) {
+            if (step == W->record_from || carry[0] == 0.0) rt_ens_start_record(&R, x);
+            else {
+                rt_ens_note(&R, x);
+                if (rt_ens_section_state(W, io, m) >= 0) rt_ens_section(&R, t - dt, dt, x_prev, f_prev, x, k1, value);
+            }
+            if (W->strobe_every > 0 && (step - W->record_from) % W->strobe_every == 0) {
+                const long k = io->n_strobe[m];
+                if (k < W->max_strobe) {
+                    io->strobe_t[(long)m*W->max_strobe + k] = t;
+                    for (int i = 0; i < n; ++i) io->strobe_x[((long)m*W->max_strobe + k)*n + i] = x[i];
+                }
+                io->n_strobe[m] = k + 1;
+            }
+            carry[0] = 1.0;
+            for (int i = 0; i < n; ++i) { x_prev[i] = x[i]; f_prev[i] = k1[i]; }
+        }
+        if (W->check_every > 0 && step % W->check_every == 0) {
+            status = rt_ens_lift(W, W->outputs, t, x, p, J->ctx, w, out);
+            if (status != RT_ENS_OK) break;
+        }
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + 0.5*dt*k1[i];
+        J->f(t + 0.5*dt, xt, p, J->ctx, w, k2);
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + 0.5*dt*k2[i];
+        J->f(t + 0.5*dt, xt, p, J->ctx, w, k3);
+        for (int i = 0; i < n; ++i) xt[i] = x[i] + dt*k3[i];
+        J->f(t + dt, xt, p, J->ctx, w, k4);
+        for (int i = 0; i < n; ++i) {
+            xt[i] = x[i] + dt/6.0*(k1[i] + 2.0*k2[i] + 2.0*k3[i] + k4[i]);
+            if (!isfinite(xt[i])) finite = 0;
+        }
+        if (!finite) { status = RT_ENS_DIVERGED; break; }
+        for (int i = 0; i < n; ++i) x[i] = xt[i];
+        status = rt_ens_guard(W, x, n);
+    }
+    io->steps[m] = step;
+    io->t[m] = J->t0 + step*dt;
+    io->status[m] = status;
+}
+
+/* One member, DOPRI5 from io->t[m] to t_end, in segments of check_dt (the
+ * guards and wheel loads are checked at their ends; the step control goes
+ * on across them), the Poincare samples as events on the dense output
+ * (without cycle ranges: sec_range is 0), the record ranges at the ends of
+ * the segments from record_t on. */
+#define RT_ENS_EVENTS_PER_SEGMENT 16
+static void rt_ens_dopri5_member(const rt_ens_job *J, int m, double *scratch)
+{
+    const rt_ens_io *io = J->io;
+    const rt_ens_watch *W = J->W;
+    const int n = io->n;
+    const double *p = io->p + (long)m*io->n_params;
+    double *x = io->x + (long)m*n;
+    double *ctrl = io->ctrl + 3L*m;
+    double *carry = io->carry + (long)m*RT_ENS_CARRY(n, W->n_watch);
+    double *w = scratch, *out = w + io->work_size, *work = out + W->n_outputs + 1;
+    double *ev_x = work + RT_DOPRI5_WORK(n, 1);
+    double ev_t[RT_ENS_EVENTS_PER_SEGMENT];
+    int ev_k[RT_ENS_EVENTS_PER_SEGMENT];
+    rt_event ev;
+    const int s_state = rt_ens_section_state(W, io, m);
+    ev.index = s_state >= 0 ? s_state : 0;
+    ev.value = io->section_value ? io->section_value[m] : 0.0;
+    ev.direction = W->section_direction;
+    const int n_events = s_state >= 0 ? 1 : 0;
+    if (io->status[m] != RT_ENS_OK) return;
+    double t = io->t[m];
+    int status = rt_ens_guard(W, x, n);
+    while (status == RT_ENS_OK && t < J->t_end) {
+        const double t_next = fmin(J->t_end, t + J->check_dt);
+        const long room = J->max_steps - io->steps[m];
+        long n_ev = 0, acc = 0, rej = 0, rhs = 0;
+        if (room <= 0) { status = RT_ENS_MAX_STEPS; break; }
+        int st = rt_dopri5(J->f, p, J->ctx, n, n, t, t_next, x, J->rtol, J->atol, ctrl, J->hmax, room, 0.0,
+                           NULL, NULL, 0, NULL, n_events, &ev, 0, ev_t, ev_x, ev_k, RT_ENS_EVENTS_PER_SEGMENT,
+                           &n_ev, work, w, &acc, &rej, &rhs);
+        io->steps[m] += acc + rej;
+        io->n_rhs[m] += rhs;
+        for (long e = 0; e < n_ev && e < RT_ENS_EVENTS_PER_SEGMENT; ++e) {
+            if (ev_t[e] < J->record_t) continue;
+            const long k = io->n_sec[m];
+            if (k < W->max_sections) {
+                io->sec_t[(long)m*W->max_sections + k] = ev_t[e];
+                for (int i = 0; i < n; ++i) io->sec_x[((long)m*W->max_sections + k)*n + i] = ev_x[e*n + i];
+                for (int j = 0; j < W->n_watch; ++j)
+                    io->sec_range[((long)m*W->max_sections + k)*W->n_watch + j] = 0.0;
+            }
+            io->n_sec[m] = k + 1;
+        }
+        t = ctrl[2];
+        if (st == RT_DOPRI5_NONFINITE) { status = RT_ENS_DIVERGED; break; }
+        if (st == RT_DOPRI5_STEP_SMALL) { status = RT_ENS_STEP_SMALL; break; }
+        if (st == RT_DOPRI5_MAX_STEPS) { status = RT_ENS_MAX_STEPS; break; }
+        status = rt_ens_guard(W, x, n);
+        if (status == RT_ENS_OK) status = rt_ens_lift(W, W->outputs, t, x, p, J->ctx, w, out);
+        if (t >= J->record_t) {
+            double *lo = io->rec_min + (long)m*W->n_watch, *hi = io->rec_max + (long)m*W->n_watch;
+            for (int j = 0; j < W->n_watch; ++j) {
+                const double v = x[W->watch[j]];
+                if (carry[0] == 0.0 || v < lo[j]) lo[j] = v;
+                if (carry[0] == 0.0 || v > hi[j]) hi[j] = v;
+            }
+            carry[0] = 1.0;
+        }
+    }
+    io->t[m] = t;
+    io->status[m] = status;
+}
+
+typedef struct {
+    const rt_ens_job *job;
+    void (*member)(const rt_ens_job *, int, double *);
+    long scratch;
+    long next;
+    int failed;
+} rt_ens_pool;
+
+static void *rt_ens_worker(void *arg)
+{
+    rt_ens_pool *P = (rt_ens_pool *) arg;
+    double *scratch = (double *) malloc(sizeof(double) * (size_t) P->scratch);
+    if (!scratch) { __atomic_store_n(&P->failed, 1, __ATOMIC_SEQ_CST); return NULL; }
+    for (;;) {
+        const long m = __atomic_fetch_add(&P->next, 1, __ATOMIC_SEQ_CST);
+        if (m >= P->job->io->n_members) break;
+        P->member(P->job, (int) m, scratch);
+    }
+    free(scratch);
+    return NULL;
+}
+
+/* Runs every member on up to n_threads threads (the calling one among
+ * them).  Returns 0, or -1 when scratch memory could not be allocated (the
+ * members not run keep their state). */
+static int rt_ens_run(const rt_ens_job *J, void (*member)(const rt_ens_job *, int, double *), int n_threads)
+{
+    rt_ens_pool P = { J, member, 0, 0, 0 };
+    pthread_t tid[64];
+    int started = 0;
+    P.scratch = rt_ens_scratch(J->io, J->W) + RT_DOPRI5_WORK(J->io->n, 1)
+                + (long)RT_ENS_EVENTS_PER_SEGMENT*J->io->n;
+    if (n_threads > J->io->n_members) n_threads = J->io->n_members;
+    if (n_threads > 64) n_threads = 64;
+    for (int k = 1; k < n_threads; ++k) {
+        if (pthread_create(&tid[started], NULL, rt_ens_worker, &P) != 0) break;  /* fewer threads */
+        ++started;
+    }
+    rt_ens_worker(&P);
+    for (int k = 0; k < started; ++k) pthread_join(tid[k], NULL);
+    return P.failed ? -1 : 0;
+}
+
+static int rt_ens_rk4(const rt_ens_job *J, int n_threads)
+{
+    return rt_ens_run(J, rt_ens_rk4_member, n_threads);
+}
+
+static int rt_ens_dopri5(const rt_ens_job *J, int n_threads)
+{
+    return rt_ens_run(J, rt_ens_dopri5_member, n_threads);
+}
+
 #endif /* RAILSIM_RT_H */
