@@ -1005,6 +1005,18 @@ static int rt_ens_lift(const rt_ens_watch *W, rt_rhs_fn outputs, double t, const
     return RT_ENS_OK;
 }
 
+/* A stroboscopic sample of the state after j steps (at time t) when j is a sampling step of the record. */
+static void rt_ens_strobe(const rt_ens_watch *W, const rt_ens_io *io, int m, long j, double t, const double *x)
+{
+    if (W->strobe_every <= 0 || j < W->record_from || (j - W->record_from) % W->strobe_every != 0) return;
+    const long k = io->n_strobe[m];
+    if (k < W->max_strobe) {
+        io->strobe_t[(long)m*W->max_strobe + k] = t;
+        for (int i = 0; i < io->n; ++i) io->strobe_x[((long)m*W->max_strobe + k)*io->n + i] = x[i];
+    }
+    io->n_strobe[m] = k + 1;
+}
+
 /* Records the state at step `step` (global count) into the record ranges. */
 static void rt_ens_note(rt_ens_rec *R, const double *x)
 {
@@ -1074,14 +1086,7 @@ static void rt_ens_rk4_member(const rt_ens_job *J, int m, double *scratch)
                 rt_ens_note(&R, x);
                 if (rt_ens_section_state(W, io, m) >= 0) rt_ens_section(&R, t - dt, dt, x_prev, f_prev, x, k1, value);
             }
-            if (W->strobe_every > 0 && (step - W->record_from) % W->strobe_every == 0) {
-                const long k = io->n_strobe[m];
-                if (k < W->max_strobe) {
-                    io->strobe_t[(long)m*W->max_strobe + k] = t;
-                    for (int i = 0; i < n; ++i) io->strobe_x[((long)m*W->max_strobe + k)*n + i] = x[i];
-                }
-                io->n_strobe[m] = k + 1;
-            }
+            if (step == 0) rt_ens_strobe(W, io, m, 0, J->t0, x);
             carry[0] = 1.0;
             for (int i = 0; i < n; ++i) { x_prev[i] = x[i]; f_prev[i] = k1[i]; }
         }
@@ -1102,6 +1107,7 @@ static void rt_ens_rk4_member(const rt_ens_job *J, int m, double *scratch)
         if (!finite) { status = RT_ENS_DIVERGED; break; }
         for (int i = 0; i < n; ++i) x[i] = xt[i];
         status = rt_ens_guard(W, x, n);
+        rt_ens_strobe(W, io, m, step + 1, J->t0 + (step + 1)*dt, x);
     }
     io->steps[m] = step;
     io->t[m] = J->t0 + step*dt;
@@ -1136,8 +1142,9 @@ static void rt_ens_dopri5_member(const rt_ens_job *J, int m, double *scratch)
     if (io->status[m] != RT_ENS_OK) return;
     double t = io->t[m];
     int status = rt_ens_guard(W, x, n);
-    while (status == RT_ENS_OK && t < J->t_end) {
-        const double t_next = fmin(J->t_end, t + J->check_dt);
+    const double t_tol = 1e-12*fmax(1.0, fabs(J->t_end));   /* a remnant below this is no segment */
+    while (status == RT_ENS_OK && t < J->t_end - t_tol) {
+        const double t_next = t + J->check_dt > J->t_end - 0.01*J->check_dt ? J->t_end : t + J->check_dt;
         const long room = J->max_steps - io->steps[m];
         long n_ev = 0, acc = 0, rej = 0, rhs = 0;
         if (room <= 0) { status = RT_ENS_MAX_STEPS; break; }
