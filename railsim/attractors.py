@@ -28,8 +28,10 @@ a part cycle and is left out.  Criteria, in order:
    the record relative to the mean size is *significant* when it exceeds
    ``trend_tol`` and three standard errors of the slope (so the fluctuating
    sizes of a chaotic or modulated motion are no trend).  From record to
-   record: the envelope maximum max_k A_k of this record against the last
-   one's (``history``), a drop or rise beyond ``drop_tol``.  A decaying
+   record: the mean of A_k over this record against the last one's
+   (``history``), a drop or rise beyond ``drop_tol`` and beyond three
+   standard errors of the two means (so that a chaotic motion's
+   fluctuating size is no decay either).  A decaying
    motion is the equilibrium once its size is below ``hunting_size`` or
    below ``collapse`` (30 %) of the motion it came from (``reference``),
    or when its decay accelerates from record to record (three records, each
@@ -113,8 +115,10 @@ class Attractor:
         Returns to the section per second [Hz] (NaN without returns).
     cycles : int
         Whole cycles in the record.
-    peak : float
-        The record's envelope maximum: its largest cycle size (the record's size without cycles).
+    level, level_se : float
+        The mean cycle size over the record (the record's size without
+        cycles) and its standard error (from the scatter of the sizes, a
+        quarter of the cycles counted as independent).
     trend : float
         Change of the cycle size over the record relative to its mean (significant or not).
     multiplicity : int
@@ -136,7 +140,8 @@ class Attractor:
     amplitudes: dict[str, float] = field(default_factory=dict)
     frequency: float = float("nan")
     cycles: int = 0
-    peak: float = 0.0
+    level: float = 0.0
+    level_se: float = 0.0
     trend: float = 0.0
     multiplicity: int = 0
     repeat: float = float("nan")
@@ -190,7 +195,7 @@ def classify(
     flange_clearance: float | None = None,
     reference: float | None = None,
     collapse: float = 0.3,
-    history: tuple[float, ...] = (),
+    history: tuple[tuple[float, float], ...] = (),
     drop_tol: float = 0.02,
     near_reference: float = 0.9,
     final: bool = False,
@@ -222,12 +227,12 @@ def classify(
     collapse : float
         A decay is the equilibrium once the size is below ``collapse`` ×
         ``reference`` (the motion has left the attractor it came from).
-    history : tuple of float
-        The envelope maxima (largest cycle size) of the trajectory's earlier
-        records at these parameters, oldest first [state units].
+    history : tuple of (float, float)
+        The ``level`` and ``level_se`` of the trajectory's earlier records at
+        these parameters, oldest first [state units].
     drop_tol : float
-        A record whose envelope maximum is this fraction below (above) the
-        last record's has decayed (grown).
+        A record whose level is this fraction below (above) the last
+        record's, and three combined standard errors, has decayed (grown).
     near_reference : float
         One steady record is enough when the size is at least this fraction of ``reference``.
     final : bool
@@ -253,7 +258,8 @@ def classify(
     amplitudes = {n: float(record[j]) for j, n in enumerate(watch)}
     frequency = float((times.size - 1) / (times[-1] - times[0])) if times.size >= 2 else float("nan")
     if K < MIN_RETURNS:
-        few = {"size": record_size, "amplitudes": amplitudes, "frequency": frequency, "cycles": K, "peak": record_size}
+        few = {"size": record_size, "amplitudes": amplitudes, "frequency": frequency, "cycles": K,
+               "level": record_size}
         if record_size < hunting_size:
             return verdict("equilibrium", f"{K} cycles in the record, size {record_size:.3g} below the hunting size",
                            **few)
@@ -268,17 +274,18 @@ def classify(
     base = {"size": size, "amplitudes": amplitudes, "frequency": frequency, "cycles": K}
     if size < equilibrium_size:
         return verdict("equilibrium", f"the cycles decayed to {size:.3g}", **base)
-    peak = float(np.max(A))  # the record's envelope maximum: what record is compared with record
-    sizes = [*history, peak]
-    base["peak"] = peak
+    level = float(np.mean(A))  # what record is compared with record: the mean size and its standard error
+    level_se = float(np.std(A) / np.sqrt(max(1.0, K / 4.0)))
+    levels = [*history, (level, level_se)]
+    base.update(level=level, level_se=level_se)
     trend, significant = _trend(times[1:], A, trend_tol)
     base["trend"] = trend
     falling = significant and trend < 0 and not _decay_slows(A)
-    dropped = len(sizes) >= 2 and sizes[-1] < (1.0 - drop_tol) * sizes[-2]
-    grew = (len(sizes) >= 2 and sizes[-1] > (1.0 + drop_tol) * sizes[-2]) or (significant and trend > 0)
+    dropped = len(levels) >= 2 and _changed(levels[-2], levels[-1], drop_tol) < 0
+    grew = (len(levels) >= 2 and _changed(levels[-2], levels[-1], drop_tol) > 0) or (significant and trend > 0)
     decaying = falling or dropped or (significant and trend < 0)
     how = f"{100 * trend:+.1f} % over the record" + (
-        f", {100 * (sizes[-1] / sizes[-2] - 1):+.1f} % from the last record" if len(sizes) >= 2 else ""
+        f", {100 * (levels[-1][0] / levels[-2][0] - 1):+.1f} % from the last record" if len(levels) >= 2 else ""
     )
     if decaying and size < hunting_size and (falling or dropped):
         return verdict("equilibrium", f"the cycles decay ({how}) below the hunting size", **base)
@@ -286,7 +293,7 @@ def classify(
         return verdict(
             "equilibrium", f"the cycles decay ({how}) below {100 * collapse:.0f} % of the motion they came from", **base
         )
-    if decaying and _accelerating(sizes, drop_tol):
+    if decaying and _accelerating(levels, drop_tol):
         return verdict("equilibrium", f"the decay accelerates ({how}): the motion passes a vanished cycle", **base)
     if decaying:
         if final:
@@ -295,7 +302,7 @@ def classify(
     if grew and not final:
         return verdict("undecided", f"the cycles grow ({how})", **base)
     near = reference is not None and size >= near_reference * reference
-    if len(sizes) < 2 and not near and not final:
+    if len(levels) < 2 and not near and not final:
         return verdict("undecided", "one steady record: looking at one more", **base)
     # steady (or the end of the look): what the section points say
     P = _scaled_points(result, member, watch)
@@ -338,14 +345,23 @@ def _trend(t: np.ndarray, A: np.ndarray, tol: float) -> tuple[float, bool]:
     return change, abs(change) > tol and abs(b) > 3.0 * se
 
 
-def _accelerating(sizes: list[float], tol: float) -> bool:
-    """Whether the envelope maxima of the last three records fall by more than ``tol`` each, the second drop
-    larger than the first (a passage past a vanished cycle: a convergence to a smaller one slows down)."""
-    if len(sizes) < 3:
+def _changed(old: tuple[float, float], new: tuple[float, float], tol: float) -> int:
+    """-1 / +1 when the level ``new`` = (mean, se) is significantly below / above ``old``, else 0."""
+    (a, sa), (b, sb) = old, new
+    if abs(b - a) <= tol * a or abs(b - a) <= 3.0 * float(np.hypot(sa, sb)):
+        return 0
+    return -1 if b < a else 1
+
+
+def _accelerating(levels: list[tuple[float, float]], tol: float) -> bool:
+    """Whether the levels of the last three records fall significantly each time, the second drop larger than
+    the first (a passage past a vanished cycle: a convergence to a smaller one slows down)."""
+    if len(levels) < 3:
         return False
-    a, b, c = sizes[-3:]
-    d1, d2 = a - b, b - c
-    return bool(d1 > tol * a and d2 > tol * b and d2 > d1)
+    a, b, c = levels[-3:]
+    if _changed(a, b, tol) >= 0 or _changed(b, c, tol) >= 0:
+        return False
+    return bool(b[0] - c[0] > a[0] - b[0])
 
 
 def _decay_slows(A: np.ndarray) -> bool:
@@ -495,7 +511,7 @@ def attractor_of(
         r = integrate_ensemble(model, x, t_end=start + record, params=P, dt=dt, watch=w, record_from=start,
                                section_values=[section_value], threads=1)
         a = classify(r, 0, size_states=size_states, history=tuple(history), final=k == looks - 1, **options)
-        history.append(a.peak)
+        history.append((a.level, a.level_se))
         x = r.x
         if a.decided:
             break

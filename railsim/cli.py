@@ -17,6 +17,7 @@ import tomllib
 from pathlib import Path
 
 from modelgen.command import OneLineParser
+from railsim.critical_report import _kmh
 from railsim.errors import (
     EXIT_BUILD,
     EXIT_INPUT,
@@ -29,6 +30,7 @@ from railsim.errors import (
 )
 from railsim.limits import check_points
 from railsim.output_paths import PLOT_SUFFIXES, check_output_dir, check_output_file
+from railsim.parameters import LINEAR_SWEEP_KMH
 
 __all__ = ["UsageError", "main", "parse_param_overrides", "print_json"]
 
@@ -240,7 +242,7 @@ def _parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stability", help="eigenvalues versus speed and the linear critical speed", epilog=EPILOG)
     add_vehicle_options(st)
     st.add_argument("--aero", help=AERO_HELP.format("none") + " (unsteady: the mean load)")
-    st.add_argument("--speeds", default="100:1500:25", metavar="A:B:STEP", help="speed sweep [km/h]")
+    st.add_argument("--speeds", default=_LINEAR_SWEEP, metavar="A:B:STEP", help="speed sweep [km/h]")
     st.add_argument("--plot", metavar="FILE", help="root locus, damping ratios and the critical mode shape")
     st.add_argument(
         "--smooth-mm",
@@ -307,11 +309,15 @@ def _contact(args):
     return (wheel or DEFAULT_PAIR[0], rail or DEFAULT_PAIR[1])
 
 
-#: Aerodynamic loads of each command when ``--aero`` is not given (a vehicle without them runs with none).
+#: The default sweep of ``railsim stability`` [km/h].
+_LINEAR_SWEEP = ":".join(f"{v:g}" for v in LINEAR_SWEEP_KMH)
+
+#: Aerodynamic loads of each command when ``--aero`` is not given (a vehicle without them runs with none): the
+#: paper's steady crosswind on every command, so that "the linear critical speed" is one figure everywhere.
 DEFAULT_AERO = {
     "info": "steady",
     "simulate": "steady",
-    "stability": "none",
+    "stability": "steady",
     "critical-speed": "steady",
     "bifurcation": "steady",
     "lyapunov": "unsteady",
@@ -587,7 +593,7 @@ def cmd_stability(args) -> int:
     model = _load(args)
     half = None if args.smooth_mm is None else 1e-3 * args.smooth_mm
     report = stability_report(model, speeds / 3.6, smooth_half_width=half)
-    crit, smoothed = report.critical, report.smoothed
+    crit = report.critical
     if args.plot:
         from railsim.plots import plot_stability
 
@@ -596,28 +602,8 @@ def cmd_stability(args) -> int:
     if args.json:
         print_json(out)
         return 0
-    if crit:
-        print(
-            f"linear critical speed ({args.aero} aerodynamic loads, {out['contact']}): {3.6 * crit.speed:.1f} km/h, "
-            f"{crit.frequency_hz:.2f} Hz, mode {crit.mode}"
-        )
-    else:
-        lo, hi = out["searched_kmh"]
-        print(
-            f"no linear critical speed in {lo:g}..{hi:.0f} km/h "
-            f"(largest real part in the sweep {report.max_real:.3g} 1/s)"
-        )
-    for w in report.warnings:
-        print(f"warning: {w.message()}")
-    if smoothed is not None:
-        ys = ", ".join(f"{v:.3f}" for v in out["smoothed"]["equilibrium_mm"].values())
-        print(
-            f"linear critical speed on the contact table smoothed over ±{out['smoothing_half_width_mm']:g} mm "
-            f"(moving average): {3.6 * smoothed.speed:.1f} km/h, {smoothed.frequency_hz:.2f} Hz, mode {smoothed.mode} "
-            f"(wheelsets at {ys} mm)"
-        )
-    for n in report.notes:
-        print(f"note: {n}")
+    for line in report.lines():
+        print(line)
     rows = out["sweep"]
     for r in rows[:: max(1, len(rows) // 12)]:
         near = f"  (near a contact jump: {', '.join(r['near_jump'])})" if r["near_jump"] else ""
@@ -707,37 +693,9 @@ def cmd_contact(args) -> int:
     return 0
 
 
-def _kmh(v):
-    return None if v is None or not v == v else 3.6 * float(v)
-
-
-def _mm(amplitudes: dict) -> dict:
-    return {k: 1e3 * float(v) for k, v in amplitudes.items()}
-
-
-def _cycle_json(sample) -> dict:
-    """One point of a branch: speed, lateral amplitudes, frequency, stability and the 62 numbers of the state."""
-    return {
-        "speed_kmh": 3.6 * sample.speed,
-        "amplitudes_mm": _mm(sample.amplitudes),
-        "frequency_hz": sample.frequency,
-        "stable": bool(sample.stable),
-        "state": [float(v) for v in sample.state],
-    }
-
-
-def _method_json(result) -> dict:
-    return {
-        "nonlinear_critical_speed_kmh": _kmh(result.speed),
-        "frequency_hz": result.frequency,
-        "amplitudes_mm": _mm(result.amplitudes),
-        "bracket_kmh": [_kmh(v) for v in result.bracket] if result.bracket else None,
-        "points": len(result.branch),
-    }
-
-
 def cmd_critical_speed(args) -> int:
     from railsim.critical import METHODS, nonlinear_critical_speed
+    from railsim.critical_report import critical_speed_json, critical_speed_lines
 
     if args.method not in (*METHODS, "all"):
         raise UsageError(f"--method must be path, ramp, shooting or all, got {args.method!r}")
@@ -763,74 +721,30 @@ def cmd_critical_speed(args) -> int:
         step=args.step_kmh / 3.6,
         progress=not args.quiet,
     )
-    crit = res.critical
-    branch_points = []
-    if crit is not None:  # the critical branch's points; for the ramp (no points) those of another method
-        results = next(r for b, r in res.branches if b is crit[0])
-        branch_points = crit[1].branch or next((r.branch for r in results.values() if r.branch), [])
-    out = {
-        "nonlinear_critical_speed_kmh": _kmh(res.speed),
-        "linear_critical_speed_kmh": _kmh(res.linear_speed),
-        "method": res.method,
-        "contact": model.contact_table.description,
-        "aero": args.aero,
-        "frequency_hz": crit[1].frequency if crit else None,
-        "amplitudes_mm": _mm(crit[1].amplitudes) if crit else None,
-        "critical_branch": crit[0].name if crit else None,
-        "by_method_kmh": {m: _kmh(v) for m, v in res.by_method.items()},
-        "branch": [_cycle_json(s) for s in branch_points],
-        "branches": [
-            {
-                "name": b.name,
-                "disturbance": b.disturbance,
-                "found_at_kmh": 3.6 * b.cycle.speed,
-                "methods": {m: _method_json(r) for m, r in results.items()},
-            }
-            for b, results in res.branches
-        ],
-        "start_kmh": 3.6 * res.start_speed,
-        "state_names": model.state_names,
-        "notes": res.notes,
-        "plot": args.plot,
-    }
+    out = critical_speed_json(res, model, aero=args.aero, step=args.step_kmh / 3.6, plot=args.plot)
     if args.plot:
         from railsim.plots import branch_curves, plot_bifurcation
 
         curves = []
         for b, results in res.branches:
             curves += branch_curves(results.get("path"), results.get("shooting"), b.name)
-        marks = [(res.speed, "nonlinear")] if res.speed else []
+        marks = [(res.speed, f"nonlinear {3.6 * res.speed:.1f}")] if res.speed else []
+        if res.linear_speed:
+            marks.append((res.linear_speed, f"linear {3.6 * res.linear_speed:.1f}"))
         plot_bifurcation(
             curves, args.plot, states=model, marks=marks, title=f"{out['contact']}, {args.aero} aerodynamic loads"
         )
     if args.json:
         print_json(out)
         return 0
-    print(f"{out['contact']}, {args.aero} aerodynamic loads")
-    lin = out["linear_critical_speed_kmh"]
-    print(f"linear critical speed: {f'{lin:.1f} km/h' if lin else 'none in range'}")
-    for b in out["branches"]:
-        print(f"branch {b['name']} (from {b['disturbance']} at {b['found_at_kmh']:.0f} km/h):")
-        for m, r in b["methods"].items():
-            v = r["nonlinear_critical_speed_kmh"]
-            print(f"  {m:9s} {f'{v:.1f} km/h' if v else 'no fold found':>14}")
-    if res.speed:
-        amps = ", ".join(f"{k} {v:.2f}" for k, v in out["amplitudes_mm"].items())
-        freq = out["frequency_hz"]
-        print(
-            f"nonlinear critical speed ({res.method}): {out['nonlinear_critical_speed_kmh']:.1f} km/h, set by the "
-            f"{out['critical_branch']}"
-            + (f"; at the fold {freq:.2f} Hz, amplitudes [mm] {amps}" if freq == freq else "")
-        )
-    else:
-        print("no nonlinear critical speed found")
-    for n in res.notes:
-        print(f"note: {n}")
+    for line in critical_speed_lines(out, res):
+        print(line)
     return 0
 
 
 def cmd_bifurcation(args) -> int:
     from railsim.critical import bifurcation_diagram
+    from railsim.critical_report import cycle_json, method_json
 
     speeds = _speeds(args.speeds) / 3.6
     if args.plot:
@@ -853,12 +767,12 @@ def cmd_bifurcation(args) -> int:
             {
                 "name": b.name,
                 "disturbance": b.disturbance,
-                "path": None if path is None else _method_json(path),
-                "shooting": None if shoot is None else _method_json(shoot),
+                "path": None if path is None else method_json(path),
+                "shooting": None if shoot is None else method_json(shoot),
                 "simulated": []
                 if path is None
-                else [_cycle_json(s) for s in sorted(path.branch, key=lambda s: s.speed)],
-                "orbits": [] if shoot is None else [_cycle_json(s) for s in shoot.branch],
+                else [cycle_json(s) for s in sorted(path.branch, key=lambda s: s.speed)],
+                "orbits": [] if shoot is None else [cycle_json(s) for s in shoot.branch],
             }
             for b, path, shoot in diag.branches
         ],

@@ -14,13 +14,11 @@ from railsim.cli import (
     AERO_HELP,
     UsageError,
     _check_speed,
-    _cycle_json,
-    _kmh,
     _load,
-    _mm,
     check_disturbance,
     print_json,
 )
+from railsim.critical_report import _kmh, _mm, cycle_json
 from railsim.limits import check_steps
 from railsim.output_paths import PLOT_SUFFIXES, check_output_file
 from railsim.state_roles import lateral_displacements
@@ -74,7 +72,7 @@ def critical_speed(args, model) -> int:
         "amplitudes_mm": _mm(res.amplitudes),
         "below": _response_json(res.below, lateral),
         "above": _response_json(res.above, lateral),
-        "branch": [_cycle_json(s) for s in branch],
+        "branch": [cycle_json(s) for s in branch],
         "start_kmh": 3.6 * res.start_speed,
         "state_names": model.state_names,
         "notes": [

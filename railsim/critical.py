@@ -693,18 +693,31 @@ class NonlinearCriticalSpeed:
     Attributes
     ----------
     speed : float or None
-        The lowest fold over the branches by the primary method [m/s].
+        The nonlinear critical speed by the primary method [m/s]: for ``path``
+        the lowest speed at which a member of the ensemble keeps a hunting
+        attractor (:mod:`railsim.hunting`), for ``ramp`` and ``shooting`` the
+        lowest fold over the branches.
     by_method : dict of str to float
-        The lowest fold over the branches by each method run [m/s].
+        The critical speed by each method run [m/s].
     method : str
         The primary method (``path``, ``ramp`` or ``shooting``; with ``all``: ``path``).
     branches : list of (HuntingBranch, dict of str to CriticalSpeedResult)
         Each branch with its result per method.
     start_speed : float
-        Where the branches were looked for [m/s].
+        Where the branches were found [m/s].
     linear_speed : float or None
         The linear critical speed [m/s] (None when stable over the range searched).
     notes : list of str
+    ensemble : EnsemblePath or None
+        The ensemble path (method ``path``): members, every look, spread.
+    linear : StabilityReport or None
+        The linear analysis (:func:`railsim.stability_report.linear_stability`):
+        the same figure, contact-jump warnings and smoothed figure as ``railsim stability``.
+    bifurcation_type : str or None
+        ``subcritical`` (hunting below the linear critical speed, beside the
+        stable equilibrium) or ``supercritical`` (no hunting below it: the
+        hunting is born at the Hopf point, or the branch followed ends above
+        it); None without a critical speed.
     """
 
     speed: float | None
@@ -714,10 +727,14 @@ class NonlinearCriticalSpeed:
     linear_speed: float | None
     notes: list[str] = field(default_factory=list)
     by_method: dict[str, float] = field(default_factory=dict)
+    ensemble: object | None = None
+    linear: object | None = None
+    bifurcation_type: str | None = None
 
     def _resolved(self) -> NonlinearCriticalSpeed:
         best = self.critical
-        self.speed = best[1].speed if best else None
+        if self.method != "path" or self.ensemble is None:
+            self.speed = best[1].speed if best else None
         for _, results in self.branches:
             for m, r in results.items():
                 if r.speed is not None and (self.by_method.get(m) is None or r.speed < self.by_method[m]):
@@ -734,6 +751,22 @@ class NonlinearCriticalSpeed:
                 best = (branch, r)
         return best
 
+    @property
+    def spread(self) -> tuple[float, float] | None:
+        """[lowest, highest] of the members' own critical speeds [m/s] (path following), else None."""
+        return None if self.ensemble is None else self.ensemble.spread
+
+    @property
+    def attractor(self):
+        """The attractor of the member that hunted lowest, there (path following), else None."""
+        return None if self.ensemble is None else self.ensemble.attractor
+
+    @property
+    def smoothed_linear_speed(self) -> float | None:
+        """The linear critical speed on the smoothed contact table [m/s], when the linearisation sits on a jump."""
+        rep = self.linear
+        return None if rep is None or rep.smoothed is None else rep.smoothed.speed
+
 
 METHODS = ("path", "ramp", "shooting")
 
@@ -747,94 +780,295 @@ def nonlinear_critical_speed(
     step: float = 25 / 3.6,
     highest: float | None = None,
     linear: bool = True,
+    settings=None,
+    characterise_attractor: bool = True,
     progress: bool = False,
 ) -> NonlinearCriticalSpeed:
     """Nonlinear critical speed of the vehicle by ``method`` (``path``, ``ramp``, ``shooting`` or ``all``).
 
-    Speeds in m/s.  The hunting cycles are looked for at ``start`` from the
-    standard disturbances (a bogie-wide one and 3 mm on wheelset 1); when
-    none exists there, at speeds above it, the steps doubling (``step``,
-    2 ``step``, 4 ``step``, ...) up to the linear critical speed (plus two
-    steps; above it the equilibrium is unstable) or ``highest`` (default
-    :data:`railsim.parameters.MAX_SPEED`, 2000 km/h), the last tried
-    exactly; a note says when none was found up to there.  Every distinct
-    cycle found is followed down to its fold (path following steps
-    ``step`` apart down to ``lowest``, then bisection to 0.5 km/h); the
-    lowest fold is the critical speed.
+    Speeds in m/s.  The linear analysis is that of ``railsim stability``
+    (:func:`railsim.stability_report.linear_stability`: the same sweep, the
+    same contact-jump warnings and smoothed figure).  Hunting is looked for
+    at ``start`` by an ensemble of disturbances
+    (:func:`railsim.hunting.start_members`); when none hunts there, at
+    speeds above it, the steps doubling (``step``, 2 ``step``, 4 ``step``,
+    ...) up to the linear critical speed plus two and a half steps (above
+    it the equilibrium is unstable; no path speed falls on it) or ``highest`` (default
+    :data:`railsim.parameters.MAX_SPEED`), the last tried exactly; a note
+    says when none was found up to there.
+
+    ``path`` (the default) follows the whole ensemble down in steps of
+    ``step`` (half of it in steps of 2 ``step``) to ``lowest`` and bisects
+    the end on the ensemble to ``settings.refine`` (0.25 km/h): the critical
+    speed is the lowest speed at which a member keeps a hunting attractor
+    (:func:`railsim.hunting.follow_hunting`, ``settings``:
+    :class:`railsim.hunting.EnsembleSettings`).  ``ramp`` and ``shooting``
+    start from one member of each distinct branch.  The bifurcation type
+    compares the result with the linear critical speed (the smoothed one
+    when the linearisation sits on a contact jump).  With
+    ``characterise_attractor`` the attractor at the critical speed is
+    classified again on a long record, with its largest Lyapunov exponent
+    (:func:`railsim.hunting.characterise`).
     """
-    from railsim.equilibrium import EquilibriumError
+    from railsim.hunting import EnsembleSettings, follow_hunting
     from railsim.parameters import MAX_SPEED
-    from railsim.stability import NoCrossingError, linear_critical_speed
 
     if method not in (*METHODS, "all"):
         raise ValueError(f"method must be one of {', '.join(METHODS)} or all, got {method!r}")
+    settings = settings or EnsembleSettings()
     highest = MAX_SPEED if highest is None else highest
     notes: list[str] = []
-    v_lin = None
+    report = v_lin = None
     if linear:
-        try:
-            v_lin = linear_critical_speed(model, v_min=lowest, v_max=min(800 / 3.6, highest), v_limit=highest).speed
-        except NoCrossingError as exc:
-            if exc.lost_at is not None:
-                notes.append(
-                    f"the equilibrium is linearly stable from {3.6 * exc.lo:.0f} to {3.6 * exc.hi:.0f} km/h and "
-                    f"is lost at {3.6 * exc.lost_at:.0f} km/h"
-                )
-            else:
-                notes.append(f"the equilibrium is linearly stable from {3.6 * lowest:.0f} to {3.6 * exc.hi:.0f} km/h")
-        except EquilibriumError as exc:
-            notes.append(f"linear critical speed: {exc}")
-        except ValueError as exc:
-            notes.append(f"linear critical speed: {exc}")
-    top = highest if v_lin is None else min(highest, v_lin + 2 * step)
-    v = start
-    up = step
-    branches: list[HuntingBranch] = []
+        report, v_lin = _linear(model, notes, progress)
+    # the highest start: two and a half steps above the linear critical speed, so that no speed of the path
+    # falls on the Hopf point itself, where every motion converges or decays slowest
+    top = highest if v_lin is None else min(highest, v_lin + 2.5 * step)
+    clearance = flange_clearance(model)
+    v, up = start, step
     while True:
-        _log(progress, f"looking for hunting cycles at {3.6 * v:.1f} km/h")
-        branches = hunting_branches(model, v, progress=progress)
-        if branches or v >= top:
+        _log(progress, f"looking for hunting at {3.6 * v:.1f} km/h")
+        ens = follow_hunting(
+            model,
+            v,
+            lowest,
+            step,
+            x_eq=_equilibrium_at(model, v),
+            settings=settings,
+            flange_clearance=clearance,
+            progress=progress,
+            follow=method in ("path", "all"),
+        )
+        if ens.branches or v >= top:
             break
         v = min(v + up, top)
         up *= 2
-    if not branches:
-        notes.append(
-            f"no hunting cycle from the standard disturbances between {3.6 * start:.0f} and {3.6 * v:.0f} km/h"
-        )
-        return NonlinearCriticalSpeed(None, "path" if method == "all" else method, [], v, v_lin, notes)
+    primary = "path" if method == "all" else method
+    if not ens.branches:
+        notes.append(f"no hunting from the standard disturbances between {3.6 * start:.0f} and {3.6 * v:.0f} km/h")
+        return NonlinearCriticalSpeed(None, primary, [], v, v_lin, notes, ensemble=None, linear=report)
     if v != start:
-        notes.append(f"no hunting cycle at {3.6 * start:.0f} km/h; the branches were found at {3.6 * v:.0f} km/h")
+        notes.append(f"no hunting at {3.6 * start:.0f} km/h; the branches were found at {3.6 * v:.0f} km/h")
     chosen = METHODS if method == "all" else (method,)
     out = []
-    for branch in branches:
+    for k, branch in enumerate(_hunting_branches(model, ens)):
         _log(progress, f"branch: {branch.name} (from {branch.disturbance})")
         results: dict[str, CriticalSpeedResult] = {}
+        if "path" in chosen:
+            results["path"] = _path_result(ens, k, model)
         x = branch.cycle.state
         for m in chosen:
+            if m == "path":
+                continue
             _log(progress, f" method {m}")
             try:
-                if m == "path":
-                    speeds = np.arange(v, lowest - 1e-9, -step)
-                    results[m] = path_following(model, x, speeds, window=_window(branch), progress=progress)
-                elif m == "ramp":
+                if m == "ramp":
                     results[m] = ramp(model, x, v, v_end=lowest, progress=progress)
                 else:
                     results[m] = shooting(model, x, v, lowest, period=1.0 / branch.cycle.frequency, progress=progress)
             except Exception as exc:  # noqa: BLE001 - one method failing must not lose the others
                 notes.append(f"{branch.name}, {m}: {type(exc).__name__}: {exc}")
                 continue
-            if results[m].speed is None:  # a clear "none in the range", not an edge value
-                what = "the cycle persists" if m == "path" else "no fold (or collapse) found"
-                notes.append(f"{branch.name}, {m}: {what} from {3.6 * v:.0f} down to {3.6 * lowest:.0f} km/h")
+            if results[m].speed is None:
+                notes.append(f"{branch.name}, {m}: no fold (or collapse) found from {3.6 * v:.0f} down to "
+                             f"{3.6 * lowest:.0f} km/h")
         out.append((branch, results))
-        sim, orb = results.get("path"), results.get("shooting")
-        if sim and orb and sim.speed and orb.speed and orb.speed > 1.01 * sim.speed:
+    res = NonlinearCriticalSpeed(
+        ens.speed if primary == "path" else None, primary, out, v, v_lin, notes,
+        ensemble=ens if "path" in chosen else None, linear=report,
+    )._resolved()
+    if "path" in chosen and ens.speed is None:
+        notes.append(f"some member still hunts at {3.6 * lowest:.0f} km/h, the lowest speed followed")
+    if "path" in chosen:
+        notes.extend(_ensemble_notes(ens, model))
+        if ens.attractor is not None and ens.critical_member is not None and characterise_attractor:
+            notes.append(_characterised(model, ens, settings, clearance, progress))
+    res.bifurcation_type, note = bifurcation_type(res.speed, report, settings.refine)
+    if note:
+        notes.append(note)
+    return res
+
+
+def _linear(model, notes: list[str], progress: bool):
+    """The linear analysis of ``railsim stability`` (its default sweep), its notes added to ``notes``."""
+    from railsim.equilibrium import EquilibriumError
+    from railsim.stability_report import linear_stability
+
+    _log(progress, "linear stability (the sweep of railsim stability) ...")
+    try:
+        report = linear_stability(model)
+    except (EquilibriumError, ValueError) as exc:
+        notes.append(f"linear critical speed: {exc}")
+        return None, None
+    notes.extend(f"linear stability: {n}" for n in report.notes)
+    for w in report.warnings:
+        notes.append(f"linear stability: {w.message()}")
+    if report.smoothed is not None:
+        notes.append(
+            f"linear critical speed on the contact table smoothed over ±{1e3 * report.smoothing_half_width:g} mm: "
+            f"{3.6 * report.smoothed.speed:.1f} km/h"
+        )
+    return report, (report.critical.speed if report.critical else None)
+
+
+def _characterised(model, ens, settings, clearance: float | None, progress: bool) -> str:
+    """Classify the attractor at the critical speed again on a long record (the ensemble's verdict rests on
+    short ones) and put it into ``ens.attractor``; returns a note saying what the long record showed."""
+    from dataclasses import replace
+
+    from railsim.hunting import characterise
+
+    speed = ens.bracket[1]
+    _log(progress, f"the attractor at {3.6 * speed:.2f} km/h: a long record and its largest Lyapunov exponent ...")
+    a = characterise(model, ens.critical_member, speed, settings, flange_clearance=clearance)
+    if a is None:
+        return (
+            f"at {3.6 * speed:.2f} km/h the hunting kept over the ensemble's records decays over a longer one: "
+            "there the motion lingers near the ghost of a cycle that has just vanished, so the fold lies a little "
+            "above the bracket (the records' finite length biases the critical speed low)"
+        )
+    ens.attractor = replace(a, note=f"at {3.6 * speed:.2f} km/h over a long record: {a.note}")
+    return f"the attractor at the critical speed ({3.6 * speed:.2f} km/h, {a.cycles} cycles): {a.note}"
+
+
+def bifurcation_type(speed: float | None, report, tol: float) -> tuple[str | None, str]:
+    """``subcritical`` or ``supercritical`` for a nonlinear critical speed ``speed`` [m/s] against the linear
+    analysis ``report`` (its smoothed figure when the linearisation sits on a contact jump), with a note.
+
+    Subcritical: hunting exists more than ``tol`` [m/s] (the bracket width)
+    below the linear critical speed, beside the stable equilibrium (or the
+    equilibrium is stable over the whole range searched).  Supercritical:
+    none below it; within ``tol`` of it the hunting is born at the Hopf point
+    (a supercritical Hopf bifurcation), above it the branch followed ends
+    where another motion has already replaced the equilibrium.
+    """
+    if speed is None:
+        return None, ""
+    lin = None if report is None or report.critical is None else report.critical.speed
+    which = "linear critical speed"
+    if report is not None and report.warnings and report.smoothed is not None:
+        lin = report.smoothed.speed
+        which = "linear critical speed on the smoothed table (the linearisation sits on a contact jump)"
+    if lin is None:
+        if report is None:
+            return None, ""
+        return "subcritical", "subcritical: hunting where the equilibrium is linearly stable over the whole range"
+    tol = tol + 0.05 / 3.6
+    if speed < lin - tol:
+        return "subcritical", (
+            f"subcritical: hunting exists {3.6 * (lin - speed):.1f} km/h below the {which} "
+            f"({3.6 * lin:.1f} km/h), beside the stable equilibrium"
+        )
+    if speed <= lin + tol:
+        return "supercritical", (
+            f"supercritical: the nonlinear and the {which} agree ({3.6 * speed:.1f} and {3.6 * lin:.1f} km/h): "
+            "the hunting is born at the Hopf point with a vanishing amplitude"
+        )
+    return "supercritical", (
+        f"supercritical: the nonlinear critical speed lies {3.6 * (speed - lin):.1f} km/h above the {which} "
+        f"({3.6 * lin:.1f} km/h): between them the equilibrium is unstable and another motion (born at the "
+        "Hopf point, or a smaller cycle) replaces it; the hunting branch followed ends above it"
+    )
+
+
+def flange_clearance(model) -> float | None:
+    """Lateral displacement [m] at which the wheelsets reach flange contact on the model's contact table.
+
+    The smallest |y| at which a contact angle exceeds 0.5 rad (29°, far
+    above any tread's slope: the flange root); None for a table without one.
+    """
+    table = getattr(model, "contact_table", None)
+    if table is None:
+        return None
+    y = np.asarray(table.y)
+    steep = np.zeros(y.shape, dtype=bool)
+    for c in ("delta_L", "delta_R"):
+        if c in table.channels:
+            steep |= np.abs(np.asarray(table.channels[c])) > 0.5
+    return float(np.min(np.abs(y[steep]))) if np.any(steep) else None
+
+
+def _equilibrium_at(model, speed: float) -> np.ndarray:
+    """The equilibrium of ``model`` at ``speed`` [m/s] (the model's speed is set for the solve and restored)."""
+    from railsim.equilibrium import equilibrium
+
+    saved = model.params["V"]
+    try:
+        model.params["V"] = speed
+        return equilibrium(model)
+    finally:
+        model.params["V"] = saved
+
+
+def _hunting_branches(model, ens) -> list[HuntingBranch]:
+    """The ensemble's distinct attractors at the start as branches, each with a member's state on it."""
+    roles = state_roles(model)
+    out = []
+    for k, a in enumerate(ens.branches):
+        member = next(m for m in ens.members if m.branch == k)
+        state = next(st for lk in ens.looks if lk.phase == "start"
+                     for i, st in zip(lk.members, lk.states) if i == member.ident)
+        sample = CycleSample(ens.start_speed, dict(a.amplitudes), a.frequency, True, state, roles=roles)
+        kind = "bogie hunting" if a.frequency < 8.0 else "wheelset cycle"
+        name = f"{kind} {a.frequency:.2f} Hz, {1e3 * a.size:.2f} mm ({a.kind})"
+        out.append(HuntingBranch(name, member.origin, sample))
+    return out
+
+
+def _path_result(ens, branch: int, model) -> CriticalSpeedResult:
+    """The ensemble path as the ``path`` result of one branch: its members' attractors at every speed."""
+    roles = state_roles(model)
+    samples = []
+    for lk in sorted(ens.looks, key=lambda lk: -lk.speed):
+        ids = {m.ident for m in ens.members if m.branch == branch}
+        kept = [(a, st) for i, a, st, k in zip(lk.members, lk.attractors, lk.states, lk.kept) if k and i in ids]
+        if not kept:
+            continue
+        a, st = max(kept, key=lambda p: p[0].size)
+        samples.append(CycleSample(lk.speed, dict(a.amplitudes), a.frequency, True, st, verdict="persists",
+                                   roles=roles))
+    members = [m for m in ens.members if m.branch == branch]
+    low = min((v for m in members for v in m.hunted), default=None)
+    below = [v for m in members for v in m.collapsed if low is not None and v < low]
+    if branch == ens.critical_branch and ens.speed is not None:
+        speed, bracket = ens.speed, ens.bracket
+    elif low is not None and below:
+        bracket = (max(below), low)
+        speed = 0.5 * (bracket[0] + bracket[1])
+    else:
+        speed, bracket = None, None
+    last = min(samples, key=lambda c: c.speed) if samples else None
+    return CriticalSpeedResult(
+        "path",
+        speed,
+        last.frequency if last else float("nan"),
+        dict(last.amplitudes) if last else {},
+        samples,
+        bracket,
+        {"runs": ens.runs, "simulated_s": ens.simulated, "members": len(members), "spread": ens.spread},
+    )
+
+
+def _ensemble_notes(ens, model) -> list[str]:
+    """What the ensemble saw beside its critical speed: members that fell off the branch on the way, and members
+    that fell onto a smaller motion that goes on."""
+    notes = []
+    if ens.fell_off:
+        where = ", ".join(f"{3.6 * lost:.1f} (from {3.6 * kept:.1f})" for _, kept, lost in ens.fell_off)
+        notes.append(
+            f"{len(ens.fell_off)} member(s) fell off the branch on the path while others kept it, at {where} km/h: "
+            "the path's history matters there (replaced by perturbed copies of the others)"
+        )
+    for lk in ens.looks:
+        small = [a for a, k in zip(lk.attractors, lk.kept) if a.hunting and not k]
+        if small and lk.speed <= (ens.bracket[1] if ens.bracket else np.inf):
+            a = max(small, key=lambda a: a.size)
             notes.append(
-                f"{branch.name}: the periodic orbit folds at {3.6 * orb.speed:.1f} km/h, but hunting persists in "
-                f"simulation down to {3.6 * sim.speed:.1f} km/h (the motion below the fold is not periodic, e.g. "
-                "the bogies' cycles unlock)"
+                f"at {3.6 * lk.speed:.2f} km/h {len(small)} member(s) fell from the branch onto a smaller motion that "
+                f"goes on ({a.kind}, {a.frequency:.2f} Hz, {1e3 * a.size:.2f} mm): it is not the branch followed"
             )
-    return NonlinearCriticalSpeed(None, "path" if method == "all" else method, out, v, v_lin, notes)._resolved()
+            break
+    return notes
 
 
 @dataclass

@@ -147,14 +147,19 @@ def main(argv: list[str] | None = None) -> int:
     for aero in ("steady", "unsteady"):
         for line in summary["cases"][aero]["safety_lines"]:
             print(f"  {aero:<8} {line}")
-    print(f"Nonlinear critical speed under steady loads (path following), paper {PAPER_CRITICAL_KMH:g} km/h:")
+    print(
+        f"Nonlinear critical speed under steady loads (ensemble path following, as `railsim critical-speed`), "
+        f"paper {PAPER_CRITICAL_KMH:g} km/h:"
+    )
     for c in summary["critical_speed"]:
         nl, lin = c["nonlinear_critical_speed_kmh"], c["linear_critical_speed_kmh"]
         nl_text = f"{nl:7.1f} km/h" if nl else "   none found"
         lin_text = f"{lin:.1f} km/h" if lin else f"none up to {3.6 * MAX_SPEED:.0f} km/h"
+        spread = f", spread {c['spread_kmh'][0]:.1f}-{c['spread_kmh'][1]:.1f}" if c["spread_kmh"] else ""
         print(
-            f"  {c['contact']:<26} {nl_text} (paper {PAPER_CRITICAL_KMH:g}); linear {lin_text}; "
-            f"{c['branch'] or 'no hunting cycle'}; {c['wall_s']:.0f} s"
+            f"  {c['contact']:<26} {nl_text}{spread} (paper {PAPER_CRITICAL_KMH:g}); linear {lin_text}; "
+            f"{c['bifurcation_type'] or '-'}; {c['attractor'] or 'no hunting'} ({c['branch_name'] or '-'}); "
+            f"{c['wall_s']:.0f} s"
         )
     print_unsteady(summary["unsteady"], args.speed)
     print(f"plots, results and summary in {out}/")
@@ -162,34 +167,35 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def critical_case(contact: str, out: Path) -> dict:
-    """Nonlinear critical speed under steady loads by path following, with the branch diagram."""
+    """The nonlinear critical speed under steady loads as ``railsim critical-speed --contact CONTACT`` computes
+    it (the same function, the same defaults), with its text lines and the branch diagram."""
     from railsim.critical import nonlinear_critical_speed
+    from railsim.critical_report import critical_speed_json, critical_speed_lines
     from railsim.plots import branch_curves, plot_bifurcation
 
     print(f"railsim demo: nonlinear critical speed, {contact}, steady loads ...", file=sys.stderr)
     t0 = time.perf_counter()
     model = railsim.load_vehicle(aero="steady", contact=contact)
-    res = nonlinear_critical_speed(model, method="path", step=50 / 3.6)
+    res = nonlinear_critical_speed(model)
     crit = res.critical
     name = contact.replace("/", "_").replace(":", "_")
     if crit is not None:
+        marks = [(res.speed, f"{3.6 * res.speed:.1f} km/h"), (PAPER_CRITICAL_KMH / 3.6, "paper 524")]
+        if res.linear_speed:
+            marks.append((res.linear_speed, f"linear {3.6 * res.linear_speed:.1f}"))
         plot_bifurcation(
             branch_curves(crit[1], None, crit[0].name),
             out / f"bifurcation_{name}.png",
             states=model,
-            marks=[(res.speed, f"{3.6 * res.speed:.0f} km/h"), (PAPER_CRITICAL_KMH / 3.6, "paper 524")],
-            title=f"{model.contact_table.description}, steady loads: path following",
+            marks=marks,
+            title=f"{model.contact_table.description}, steady loads: ensemble path following",
         )
-    return {
-        "contact": model.contact_table.description,
-        "nonlinear_critical_speed_kmh": None if res.speed is None else 3.6 * res.speed,
-        "linear_critical_speed_kmh": None if res.linear_speed is None else 3.6 * res.linear_speed,
-        "branch": crit[0].name if crit else None,
-        "frequency_hz": crit[1].frequency if crit else None,
-        "amplitudes_mm": {k: 1e3 * v for k, v in crit[1].amplitudes.items()} if crit else None,
-        "notes": res.notes,
-        "wall_s": time.perf_counter() - t0,
-    }
+    summary = critical_speed_json(res, model, aero="steady", step=25 / 3.6)
+    summary.pop("state_names")
+    summary["lines"] = critical_speed_lines(summary, res)
+    summary["branch_name"] = crit[0].name if crit else None
+    summary["wall_s"] = time.perf_counter() - t0
+    return summary
 
 
 #: The paper's figures under unsteady loads (Sect. 3.2–3.4).

@@ -22,6 +22,9 @@ POSITIVE = frozenset({"V", "r_0", "N_0", "g", "f_a", "E_mod", "mu"})
 NONNEGATIVE = frozenset({"rho_air", "Cu_ratio"})
 #: Highest speed the contact and creep models are meant for [m/s] (2000 km/h).
 MAX_SPEED = 2000.0 / 3.6
+#: The speed sweep of ``railsim stability`` and of every linear critical speed the other commands print
+#: (:func:`railsim.stability_report.linear_stability`) [km/h]: first, last, step.
+LINEAR_SWEEP_KMH = (100.0, 1500.0, 25.0)
 
 
 def check_parameter(name: str, value: float, unit: str = "", where: str = "--param") -> None:

@@ -34,7 +34,7 @@ from railsim.linearisation import (
     table_jumps,
     wheelset_states,
 )
-from railsim.parameters import MAX_SPEED
+from railsim.parameters import LINEAR_SWEEP_KMH, MAX_SPEED
 from railsim.stability import (
     CriticalSpeed,
     EigenSweep,
@@ -45,7 +45,15 @@ from railsim.stability import (
     label_mode,
 )
 
-__all__ = ["CRITICAL_MODE_OFFSET", "DEFAULT_STEP", "SPEED_TOLERANCE", "StabilityReport", "stability_report"]
+__all__ = [
+    "CRITICAL_MODE_OFFSET",
+    "DEFAULT_STEP",
+    "LINEAR_SWEEP_KMH",
+    "SPEED_TOLERANCE",
+    "StabilityReport",
+    "linear_stability",
+    "stability_report",
+]
 
 #: Width of the final bracket of the critical speed [m/s] (0.05 km/h).
 SPEED_TOLERANCE = 0.05 / 3.6
@@ -117,6 +125,33 @@ class StabilityReport:
     def max_real(self) -> float:
         """The largest real part of the non-neutral eigenvalues over the sweep [1/s]."""
         return float(self.sweep.max_real().max())
+
+    def lines(self) -> list[str]:
+        """The linear critical speed as ``railsim stability`` prints it: the figure and its mode, the
+        contact-jump warnings, the smoothed figure and the notes (km/h, Hz, mm)."""
+        crit, smoothed = self.critical, self.smoothed
+        out = []
+        if crit:
+            out.append(
+                f"linear critical speed ({self.aero} aerodynamic loads, {self.contact}): {3.6 * crit.speed:.1f} km/h, "
+                f"{crit.frequency_hz:.2f} Hz, mode {crit.mode}"
+            )
+        else:
+            lo, hi = self.searched
+            out.append(
+                f"no linear critical speed in {3.6 * lo:g}..{3.6 * hi:.0f} km/h "
+                f"(largest real part in the sweep {self.max_real:.3g} 1/s)"
+            )
+        out += [f"warning: {w.message()}" for w in self.warnings]
+        if smoothed is not None:
+            ys = ", ".join(f"{1e3 * v:.3f}" for v in (self.smoothed_equilibrium or {}).values())
+            out.append(
+                f"linear critical speed on the contact table smoothed over ±{1e3 * self.smoothing_half_width:g} mm "
+                f"(moving average): {3.6 * smoothed.speed:.1f} km/h, {smoothed.frequency_hz:.2f} Hz, mode "
+                f"{smoothed.mode} (wheelsets at {ys} mm)"
+            )
+        out += [f"note: {n}" for n in self.notes]
+        return out
 
     def rows(self) -> list[dict]:
         """One JSON-ready row per sweep speed.
@@ -330,3 +365,15 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
         smoothed_equilibrium=_wheelset_displacements(model, smoothed) if smoothed else None,
         notes=notes,
     )
+
+
+def linear_stability(model) -> StabilityReport:
+    """:func:`stability_report` over the sweep of ``railsim stability`` (:data:`LINEAR_SWEEP_KMH`).
+
+    Every command that prints a linear critical speed (``stability``,
+    ``critical-speed``, ``bifurcation``, the demo) takes it from here, so
+    that they print the same figure with the same contact-jump warnings and
+    the same smoothed figure.
+    """
+    lo, hi, step = LINEAR_SWEEP_KMH
+    return stability_report(model, np.arange(lo, hi + 0.5 * step, step) / 3.6)

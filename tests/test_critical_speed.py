@@ -165,8 +165,15 @@ def test_critical_speed_command_prints_the_contract_keys_as_strict_json(capsys):
         "branch",
     ):
         assert key in out
+    for key in ("spread_kmh", "members", "attractor", "bifurcation_type", "bracket_kmh"):
+        assert key in out
     assert out["method"] == "path" and out["contact"] == "S1002/60E1 1:40"
     assert out["nonlinear_critical_speed_kmh"] == pytest.approx(349.0, rel=0.01)
+    lo, hi = out["spread_kmh"]
+    assert lo <= out["nonlinear_critical_speed_kmh"] <= hi + 0.25
+    assert out["attractor"] in ("periodic", "quasi-periodic", "chaotic", "flange-bounded")
+    assert out["bifurcation_type"] == "subcritical"  # far below the linear 1143.5 km/h
+    assert len(out["members"]) >= 8 and {m["step_kmh"] for m in out["members"]} == {100.0, 200.0}
     assert out["linear_critical_speed_kmh"] == pytest.approx(1143.5, abs=1.0)
     assert set(out["amplitudes_mm"]) == {"y_w1", "y_w2", "y_w3", "y_w4", "y_f1", "y_f2", "y_c"}
     point = out["branch"][0]
@@ -184,15 +191,19 @@ def test_critical_speed_command_rejects_bad_input_in_one_line(capsys):
     assert "only path following" in err[1]
 
 
-def test_a_wandering_bogie_hunting_larger_than_its_start_is_not_a_collapse():
-    """flanged-cone:0.03 under steady loads (the demo's second case, 50 km/h steps): the bogie hunting
-    found at 854.4 km/h (linear 754.4 + two steps) is not periodic, and at 829 km/h its window amplitudes
-    fall 3.8, 3.5, 3.4 mm before rising again, above the 2.6 mm of the cycle it came from.  Read as a
-    passage past a vanished cycle, that gave 823.3 km/h on one machine and 754.2 km/h on another; the
-    hunting in fact persists to within 1 km/h of the linear critical speed (754.2 km/h, 1.42 Hz, as the
-    README's table has with 25 km/h steps: 753.3 km/h, 1.41 Hz)."""
+def test_the_bogie_hunting_of_a_low_conicity_cone_folds_just_below_its_hopf_point():
+    """flanged-cone:0.03 under steady loads with 50 km/h steps (half the ensemble in 100 km/h steps): the
+    rear-bogie hunting, 1.4 Hz and 4.6 mm, found at 879 km/h (linear 754.4 + two and a half steps), is
+    followed down to a fold just below the linear critical speed: subcritical, 753.3 km/h as with 25 km/h
+    steps (753.31 with 25 and with 50 km/h steps, and with the round-off stand-in).  The single-trajectory
+    path following gave 823.3 km/h on one machine, 754.2 on another and none on a third."""
     model = railsim.load_vehicle(aero="steady", contact="flanged-cone:0.03")
     res = critical.nonlinear_critical_speed(model, method="path", step=50 / 3.6)
     assert 3.6 * res.linear_speed == pytest.approx(754.4, abs=0.2)
-    assert 3.6 * res.speed == pytest.approx(754.2, abs=1.0)
-    assert res.critical[1].frequency == pytest.approx(1.42, abs=0.03)  # rear-bogie lateral hunting
+    assert 3.6 * res.speed == pytest.approx(753.3, abs=1.0)
+    assert res.speed < res.linear_speed and res.bifurcation_type == "subcritical"
+    assert res.critical[1].frequency == pytest.approx(1.41, abs=0.03)  # rear-bogie lateral hunting
+    a = res.attractor
+    assert a.hunting and a.size > 3e-3  # a large cycle at the fold: subcritical, not born at zero amplitude
+    lo, hi = res.spread
+    assert 3.6 * (hi - lo) < 2.0

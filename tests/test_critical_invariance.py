@@ -1,0 +1,63 @@
+"""The nonlinear critical speed is a fact about the vehicle, not about the run (issue: ensemble path following).
+
+The same vehicle must give the same critical speed, within 1 km/h, when
+(a) the path's step is 25 or 50 km/h, (b) the start is perturbed by 1e-12
+relative, (c) the round-off differs: every member's start at every speed
+perturbed by a seeded 1e-12 relative (what another BLAS kernel does to the
+equilibrium's Newton steps, and more).  S1002/60E1 under steady loads: the
+1 mm, 21 Hz wheelset cycle of both bogies, quasi-periodic (the bogies
+unlocked), folds near 351 km/h onto a 0.1 mm oscillation of wheelset 4
+about its contact-point jump.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import railsim
+from railsim import critical
+from railsim.hunting import EnsembleSettings
+
+CASES = {
+    "step 25": (25.0, EnsembleSettings()),
+    "step 50": (50.0, EnsembleSettings()),
+    "start perturbed 1e-12": (25.0, EnsembleSettings(start_perturbation=1e-12)),
+    "round-off stand-in, seed 1": (25.0, EnsembleSettings(jitter=1)),
+    "round-off stand-in, seed 2": (50.0, EnsembleSettings(jitter=2)),
+}
+
+
+@pytest.fixture(scope="module")
+def s1002_steady():
+    model = railsim.load_vehicle(aero="steady")
+    return {
+        name: critical.nonlinear_critical_speed(
+            model, step=step / 3.6, settings=settings, linear=False, characterise_attractor=False
+        )
+        for name, (step, settings) in CASES.items()
+    }
+
+
+def test_every_variant_gives_the_same_critical_speed_within_1_kmh(s1002_steady):
+    speeds = {name: 3.6 * r.speed for name, r in s1002_steady.items()}
+    assert max(speeds.values()) - min(speeds.values()) <= 1.0, speeds
+    # the fold of the wheelset cycle, above the 349 km/h of the vehicle without crosswind
+    assert 349.0 < speeds["step 25"] < 353.0
+
+
+def test_the_spread_brackets_the_critical_speed_and_is_narrow(s1002_steady):
+    for name, r in s1002_steady.items():
+        lo, hi = r.spread
+        assert lo <= r.speed + 1e-9 <= hi + 0.25 / 3.6, name
+        assert 3.6 * (hi - lo) < 2.0, (name, 3.6 * lo, 3.6 * hi)
+        assert r.ensemble.bracket[1] - r.ensemble.bracket[0] <= 0.25 / 3.6 + 1e-9
+
+
+def test_the_ensemble_has_members_of_both_step_sizes_and_an_attractor(s1002_steady):
+    r = s1002_steady["step 25"]
+    groups = {m.group for m in r.ensemble.members}
+    assert groups == {0, 1} and len(r.ensemble.members) >= 8
+    assert r.attractor is not None and r.attractor.hunting
+    assert r.attractor.frequency == pytest.approx(21.6, abs=0.3)  # the wheelset cycle near its fold
+    assert r.attractor.size == pytest.approx(0.40e-3, rel=0.15)
+    assert r.ensemble.critical_branch >= 0
