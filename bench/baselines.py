@@ -122,3 +122,28 @@ def max_rel_diff(a: np.ndarray, ref: np.ndarray, floor: float = 1e-9) -> tuple[f
     big = np.abs(ref) > floor * scale
     elementwise = float(np.max(diff[big] / np.abs(ref[big]))) if big.any() else 0.0
     return elementwise, float(np.max(diff)) / scale
+
+
+def single_trajectory_critical_speed(model, *, start: float, lowest: float, step: float) -> float | None:
+    """The nonlinear critical speed as it was computed before the ensemble: one trajectory per branch.
+
+    The linear critical speed (100 to 800 km/h, then above), the branches
+    from the standard disturbances at ``start`` (one trajectory each,
+    ``railsim.critical.hunting_branches``) and each followed down by
+    ``railsim.critical.path_following`` (windows until the amplitude
+    settles, bisection to 0.5 km/h); the lowest collapse.  Speeds in m/s.
+    """
+    import numpy as np
+
+    from railsim import critical
+    from railsim.parameters import MAX_SPEED
+    from railsim.stability import linear_critical_speed
+
+    linear_critical_speed(model, v_min=lowest, v_max=800 / 3.6, v_limit=MAX_SPEED)
+    best = None
+    for branch in critical.hunting_branches(model, start):
+        speeds = np.arange(start, lowest - 1e-9, -step)
+        r = critical.path_following(model, branch.cycle.state, speeds, window=critical._window(branch))
+        if r.speed is not None and (best is None or r.speed < best):
+            best = r.speed
+    return best

@@ -18,6 +18,8 @@ figures and baselines):
 - ``periodic``: monodromy matrices, the nonlinear critical speed by
   shooting, a Fig. 8 diagram by path following.
 - ``unsteady``: Lyapunov exponents and the unsteady critical speed.
+- ``ensemble``: many trajectories in one C call | sequential single calls;
+  the nonlinear critical speed by an ensemble | by one trajectory.
 
 The baselines themselves are in ``baselines``, the timers, rows, checks and
 the table in ``harness``.  Every time of the per-call groups is the best of
@@ -45,6 +47,7 @@ from baselines import lambdify_baseline
 from calls import bench_calls
 from codegen import bench_lorenz, bench_vehicle_codegen
 from contact import bench_contact
+from ensemble import bench_ensemble
 from harness import START_STATE, Check, Row, Settings, log, machine_info, report, write_json
 from integrators import DT, bench_dopri5, bench_rk4
 from periodic import bench_periodic
@@ -97,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     bench_stability(rows)
     bench_periodic(settings, rows, checks)
     bench_unsteady(settings, rows, checks)
+    bench_ensemble(settings, rows, checks)
     total = time.perf_counter() - start
 
     text = report(rows, checks)

@@ -17,7 +17,6 @@ import tomllib
 from pathlib import Path
 
 from modelgen.command import OneLineParser
-from railsim.critical_report import _kmh
 from railsim.errors import (
     EXIT_BUILD,
     EXIT_INPUT,
@@ -743,8 +742,8 @@ def cmd_critical_speed(args) -> int:
 
 
 def cmd_bifurcation(args) -> int:
-    from railsim.critical import bifurcation_diagram
-    from railsim.critical_report import cycle_json, method_json
+    from railsim.bifurcation import bifurcation_diagram
+    from railsim.critical_report import bifurcation_json, bifurcation_lines
 
     speeds = _speeds(args.speeds) / 3.6
     if args.plot:
@@ -755,31 +754,7 @@ def cmd_bifurcation(args) -> int:
 
         return cli_unsteady.bifurcation(args, model, speeds)
     diag = bifurcation_diagram(model, speeds, shooting_branch=not args.no_shooting, progress=not args.quiet)
-    out = {
-        "contact": model.contact_table.description,
-        "aero": args.aero,
-        "speeds_kmh": [3.6 * v for v in diag.speeds],
-        "equilibrium": [
-            {"speed_kmh": 3.6 * v, "stable": bool(s)} for v, s in zip(diag.speeds, diag.equilibrium_stable)
-        ],
-        "linear_critical_speed_kmh": _kmh(diag.linear_speed),
-        "branches": [
-            {
-                "name": b.name,
-                "disturbance": b.disturbance,
-                "path": None if path is None else method_json(path),
-                "shooting": None if shoot is None else method_json(shoot),
-                "simulated": []
-                if path is None
-                else [cycle_json(s) for s in sorted(path.branch, key=lambda s: s.speed)],
-                "orbits": [] if shoot is None else [cycle_json(s) for s in shoot.branch],
-            }
-            for b, path, shoot in diag.branches
-        ],
-        "state_names": model.state_names,
-        "notes": diag.notes,
-        "plot": args.plot,
-    }
+    out = bifurcation_json(diag, model, aero=args.aero, plot=args.plot)
     if args.plot:
         from railsim.plots import branch_curves, plot_bifurcation
 
@@ -787,7 +762,9 @@ def cmd_bifurcation(args) -> int:
         for b, path, shoot in diag.branches:
             curves += branch_curves(path, shoot, b.name)
             if path is not None and path.speed:
-                marks.append((path.speed, f"fold {3.6 * path.speed:.0f}"))
+                marks.append((path.speed, f"fold {3.6 * path.speed:.1f}"))
+        if diag.linear_speed is not None and speeds[0] <= diag.linear_speed <= speeds[-1]:
+            marks.append((diag.linear_speed, f"linear {3.6 * diag.linear_speed:.1f}"))
         plot_bifurcation(
             curves,
             args.plot,
@@ -795,20 +772,13 @@ def cmd_bifurcation(args) -> int:
             equilibrium=(diag.speeds, diag.equilibrium_stable),
             marks=marks,
             title=f"{out['contact']}, {args.aero} aerodynamic loads",
+            message=None if curves else "no hunting in the range: every disturbance decays",
         )
     if args.json:
         print_json(out)
         return 0
-    print(f"{out['contact']}, {args.aero} aerodynamic loads, {len(diag.branches)} hunting branch(es)")
-    for b in out["branches"]:
-        p = b["path"]["nonlinear_critical_speed_kmh"] if b["path"] else None
-        sh = b["shooting"]["nonlinear_critical_speed_kmh"] if b["shooting"] else None
-        print(
-            f"  {b['name']}: collapse by path following {f'{p:.1f} km/h' if p else '-'}, "
-            f"fold by shooting {f'{sh:.1f} km/h' if sh else '-'}"
-        )
-    for n in diag.notes:
-        print(f"note: {n}")
+    for line in bifurcation_lines(out, diag):
+        print(line)
     return 0
 
 

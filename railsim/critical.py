@@ -896,7 +896,7 @@ def _linear(model, notes: list[str], progress: bool):
 
     _log(progress, "linear stability (the sweep of railsim stability) ...")
     try:
-        report = linear_stability(model)
+        report = linear_stability(model, first_crossing_only=True)
     except (EquilibriumError, ValueError) as exc:
         notes.append(f"linear critical speed: {exc}")
         return None, None
@@ -1069,81 +1069,3 @@ def _ensemble_notes(ens, model) -> list[str]:
             )
             break
     return notes
-
-
-@dataclass
-class BifurcationDiagram:
-    """Hunting amplitudes versus speed (the paper's Fig. 8).
-
-    Attributes
-    ----------
-    speeds : numpy.ndarray
-        The requested speeds [m/s], increasing.
-    branches : list of (HuntingBranch, CriticalSpeedResult or None, CriticalSpeedResult or None)
-        Per branch: path following (stable cycles, with the collapse
-        bracketed) and shooting (stable and unstable orbits through the fold).
-    equilibrium_stable : numpy.ndarray
-        Linear stability of the equilibrium at each speed (bool).
-    linear_speed : float or None
-        Linear critical speed [m/s] within the range, if any.
-    notes : list of str
-    """
-
-    speeds: np.ndarray
-    branches: list
-    equilibrium_stable: np.ndarray
-    linear_speed: float | None
-    notes: list[str] = field(default_factory=list)
-
-
-def bifurcation_diagram(model, speeds, *, shooting_branch: bool = True, progress: bool = False) -> BifurcationDiagram:
-    """Fig. 8: every hunting branch found at the highest speed, followed down by simulation and by shooting.
-
-    Parameters
-    ----------
-    model : VehicleModel
-        The vehicle; ``V`` is varied and restored.
-    speeds : sequence of float
-        Speeds [m/s] of the path following (and the range of the shooting).
-    shooting_branch : bool
-        Also continue each orbit by shooting (stable and unstable parts).
-    """
-    from railsim.stability import eigen_sweep
-
-    speeds = np.unique(np.asarray(speeds, dtype=float))
-    if speeds.size < 2:
-        raise ValueError("bifurcation_diagram: need at least two speeds")
-    notes: list[str] = []
-    sweep = eigen_sweep(model, "V", speeds)
-    eq_stable = np.array([p.eigenvalues.real.max() < 0 for p in sweep.points])
-    if len(sweep.points) < speeds.size:
-        eq_stable = np.concatenate([eq_stable, np.zeros(speeds.size - eq_stable.size, dtype=bool)])
-        notes.append(sweep.note)
-    crossings = [i for i in range(1, speeds.size) if eq_stable[i - 1] and not eq_stable[i]]
-    v_lin = float(speeds[crossings[0]]) if crossings else None
-    top, low = float(speeds[-1]), float(speeds[0])
-    branches = []
-    for branch in hunting_branches(model, top, progress=progress):
-        path = shoot = None
-        try:
-            path = path_following(model, branch.cycle.state, speeds[::-1], window=_window(branch), progress=progress)
-        except NoHuntingError as exc:
-            notes.append(f"{branch.name}: path following: {exc}")
-        if shooting_branch:
-            try:
-                shoot = shooting(
-                    model,
-                    branch.cycle.state,
-                    top,
-                    low,
-                    period=1.0 / branch.cycle.frequency,
-                    max_folds=None,
-                    max_points=80,
-                    progress=progress,
-                )
-            except Exception as exc:  # noqa: BLE001 - the simulated branch is still worth showing
-                notes.append(f"{branch.name}: shooting: {type(exc).__name__}: {exc}")
-        branches.append((branch, path, shoot))
-    if not branches:
-        notes.append(f"no hunting cycle at {3.6 * top:.0f} km/h from the standard disturbances")
-    return BifurcationDiagram(speeds, branches, eq_stable, v_lin, notes)

@@ -165,3 +165,91 @@ def critical_speed_lines(out: dict, res) -> list[str]:
         lines.append("no nonlinear critical speed found")
     lines += [f"note: {n}" for n in out["notes"]]
     return lines
+
+
+def bifurcation_json(diag, model, *, aero: str, plot: str | None = None) -> dict:
+    """The JSON object of ``railsim bifurcation --json`` (km/h, mm, Hz)."""
+    crit = diag.critical
+    ens = crit.ensemble if crit is not None else None
+    low = crit.points[0].attractor if crit is not None else None
+    rep = diag.linear
+    branches = []
+    for (b, path, shoot), br in zip(diag.branches, diag.attractor_branches):
+        orbits = [] if shoot is None else shoot.branch
+        unstable = [s for s in orbits if not s.stable]
+        branches.append(
+            {
+                "name": b.name,
+                "found_by": b.disturbance,
+                "kinds": sorted({p.attractor.kind for p in br.points}),
+                "path": None if path is None else method_json(path),
+                "shooting": None if shoot is None else method_json(shoot),
+                "ends_above_kmh": None if not br.end_above else 3.6 * br.points[-1].speed,
+                "unstable_orbits": len(unstable),
+                "unstable_range_kmh": [_kmh(min(s.speed for s in unstable)), _kmh(max(s.speed for s in unstable))]
+                if unstable
+                else None,
+                "simulated": [cycle_json(s) for s in sorted(path.branch, key=lambda s: s.speed)] if path else [],
+                "orbits": [cycle_json(s) for s in orbits],
+                "attractors": [
+                    {"speed_kmh": 3.6 * p.speed, **attractor_json(p.attractor), "found_by": sorted(p.found_by)}
+                    for p in br.points
+                ],
+                "notes": br.notes,
+            }
+        )
+    return {
+        "contact": model.contact_table.description,
+        "aero": aero,
+        "speeds_kmh": [3.6 * v for v in diag.speeds],
+        "equilibrium": [
+            {"speed_kmh": 3.6 * v, "stable": bool(st)} for v, st in zip(diag.speeds, diag.equilibrium_stable)
+        ],
+        "linear_critical_speed_kmh": _kmh(diag.linear_speed),
+        "linear_critical_speed_smoothed_kmh": _kmh(rep.smoothed.speed) if rep is not None and rep.smoothed else None,
+        "linear_warnings": [w.as_dict() for w in rep.warnings] if rep is not None else [],
+        "nonlinear_critical_speed_kmh": _kmh(diag.critical_speed),
+        "bifurcation_type": diag.bifurcation_type,
+        "spread_kmh": [_kmh(v) for v in ens.spread] if ens is not None and ens.spread else None,
+        "members": members_json(ens, (ens.start_speed - ens.bracket[0]) if ens is not None and ens.bracket else 0.0),
+        "attractor": low.kind if low is not None else None,
+        "branches": branches,
+        "state_names": model.state_names,
+        "notes": diag.notes,
+        "plot": plot,
+    }
+
+
+def bifurcation_lines(out: dict, diag) -> list[str]:
+    """The text of ``railsim bifurcation`` from its JSON object ``out``."""
+    lo, hi = out["speeds_kmh"][0], out["speeds_kmh"][-1]
+    lines = [
+        f"{out['contact']}, {out['aero']} aerodynamic loads, {lo:g}-{hi:g} km/h: {len(out['branches'])} hunting "
+        "branch(es)"
+    ]
+    if diag.linear is not None:
+        lines += [ln for ln in diag.linear.lines() if not ln.startswith("note: ")]
+    for b in out["branches"]:
+        p = b["path"]["nonlinear_critical_speed_kmh"] if b["path"] else None
+        sh = b["shooting"]["nonlinear_critical_speed_kmh"] if b["shooting"] else None
+        text = f"  {b['name']} ({', '.join(b['kinds'])}): fold by simulation {f'{p:.1f} km/h' if p else '-'}"
+        if b["path"] and b["path"]["bracket_kmh"]:
+            a, c = b["path"]["bracket_kmh"]
+            text += f" ({a:.2f}-{c:.2f})"
+        text += f", by shooting {f'{sh:.1f} km/h' if sh else '-'}"
+        if b["unstable_orbits"]:
+            u0, u1 = b["unstable_range_kmh"]
+            text += f"; unstable branch: {b['unstable_orbits']} orbits over {u0:.1f}-{u1:.1f} km/h"
+        if b["ends_above_kmh"]:
+            text += f"; ends above {b['ends_above_kmh']:.1f} km/h"
+        lines.append(text)
+    if out["nonlinear_critical_speed_kmh"] is not None:
+        spread = out["spread_kmh"]
+        lines.append(
+            f"lowest fold in the range: {out['nonlinear_critical_speed_kmh']:.1f} km/h"
+            + (f" (spread {spread[0]:.2f}-{spread[1]:.2f})" if spread else "")
+            + (f", {out['bifurcation_type']}" if out["bifurcation_type"] else "")
+            + (f", {out['attractor']}" if out["attractor"] else "")
+        )
+    lines += [f"note: {n}" for n in out["notes"]]
+    return lines

@@ -77,6 +77,7 @@ __all__ = [
     "characterise",
     "follow_hunting",
     "look",
+    "run_members",
     "start_members",
 ]
 
@@ -388,21 +389,41 @@ def look(
     flange_clearance: float | None = None,
     jitter: np.random.Generator | None = None,
 ) -> Look:
-    """Run ``members`` at ``speed`` [m/s] from their states until each is classified.
+    """Run ``members`` at ``speed`` [m/s] from their states until each is classified (:func:`run_members`)."""
+    verdicts, states, kept, simulated = run_members(
+        model, [speed] * len(members), members, settings, flange_clearance=flange_clearance, jitter=jitter
+    )
+    return Look(speed, [m.ident for m in members], verdicts, states, kept, simulated, phase)
+
+
+def run_members(
+    model,
+    speeds: list[float],
+    members: list[Member],
+    settings: EnsembleSettings,
+    *,
+    flange_clearance: float | None = None,
+    jitter: np.random.Generator | None = None,
+) -> tuple[list[Attractor], list[np.ndarray], list[bool], float]:
+    """Run each member at its own speed [m/s] from its state until each is classified, in one ensemble.
 
     Each member is simulated for a settling time and a record (whole cycles
     of the slowest member's motion, :func:`_timing`; members whose frequency
     is not known yet, as from a disturbance, get ``first_settle`` and
-    ``first_record``) and classified
-    by :func:`railsim.attractors.classify`; members the record cannot
-    classify yet continue for another record, with the section re-centred
-    on the middle of their motion, up to ``settings.looks`` records (the
-    last one final).  The members are not changed: the caller decides what
-    a verdict means.
+    ``first_record``) and classified by :func:`railsim.attractors.classify`;
+    members the record cannot classify yet continue for another record, with
+    the section re-centred on the middle of their motion, up to
+    ``settings.looks`` records (the last one final).  Each member's section
+    and frequency are updated for its next speed; what a verdict means for
+    the member is the caller's.
+
+    Returns
+    -------
+    (verdicts, end states, kept, simulated seconds)
+        ``kept``: whether each member keeps its hunting attractor (see :class:`Look`).
     """
     watch = _watch(model, settings)
     size_states = tuple(wheelset_lateral(model))
-    ids = [m.ident for m in members]
     X = np.array([_jittered(np.asarray(m.state, dtype=float), jitter) for m in members])
     sections = [m.section for m in members]
     values = np.array([m.section_value for m in members], dtype=float)
@@ -422,7 +443,7 @@ def look(
             model,
             X[todo],
             t_end=settle + record,
-            params=[{"V": speed}] * len(todo),
+            params=[{"V": speeds[i]} for i in todo],
             dt=settings.dt,
             record_from=settle,
             watch=watch,
@@ -466,7 +487,9 @@ def look(
         m.section, m.section_value, m.frequency = sections[i], float(values[i]), freqs[i]
     done = [v for v in verdicts if v is not None]
     kept = [a.hunting and (ref is None or a.size >= settings.collapse * ref) for a, ref in zip(done, references)]
-    return Look(speed, ids, done, [e for e in ends if e is not None], kept, simulated, phase)
+    return done, [e for e in ends if e is not None], kept, simulated
+
+
 
 
 def _same_attractor(a: Attractor, b: Attractor) -> bool:
@@ -522,7 +545,7 @@ def start_members(model, x_eq: np.ndarray, settings: EnsembleSettings) -> list[M
     ]
 
 
-def _perturbed(model, parent: Member, ident: int, rng: np.random.Generator, settings: EnsembleSettings,
+def perturbed_member(model, parent: Member, ident: int, rng: np.random.Generator, settings: EnsembleSettings,
                scale: np.ndarray, speed: float) -> Member:
     """A new member: ``parent``'s state plus a seeded random perturbation of ``settings.perturbation`` × ``scale``."""
     x = parent.state + settings.perturbation * scale * rng.standard_normal(parent.state.size)
@@ -541,7 +564,7 @@ def _perturbed(model, parent: Member, ident: int, rng: np.random.Generator, sett
     )
 
 
-def _state_scale(model, states: list[np.ndarray]) -> np.ndarray:
+def state_scale(model, states: list[np.ndarray]) -> np.ndarray:
     """Half range of every state over ``states`` (points on the attractor), floored at 1e-9 × the largest
     position's; the spin angles, which drift, get the scale of their rates."""
     X = np.array(states)
@@ -585,13 +608,13 @@ class _Ensemble:
         hunters = [by_id[i] for i, kept in zip(lk.members, lk.kept) if kept]
         if not hunters:
             return
-        scale = _state_scale(self.model, [h.state for h in hunters] + [s for s in lk.states])
+        scale = state_scale(self.model, [h.state for h in hunters] + [s for s in lk.states])
         while len(self.alive) < self.settings.members:
             counts = [sum(1 for m in self.alive if m.group == g) for g in (0, 1)]
             group = int(np.argmin(counts))
             pool = [h for h in hunters if h.group == group] or hunters
             parent = pool[int(self.rng.integers(len(pool)))]
-            child = _perturbed(self.model, parent, self.next_id, self.rng, self.settings, scale, lk.speed)
+            child = perturbed_member(self.model, parent, self.next_id, self.rng, self.settings, scale, lk.speed)
             child.group = group
             child.bisected = bisected
             self.next_id += 1

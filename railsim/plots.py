@@ -522,7 +522,9 @@ def branch_curves(path=None, shoot=None, label: str = "") -> list[dict]:
     return out
 
 
-def plot_bifurcation(curves, path: str | Path, *, states, equilibrium=None, marks=(), title: str = "") -> Path:
+def plot_bifurcation(
+    curves, path: str | Path, *, states, equilibrium=None, marks=(), title: str = "", message: str | None = None
+) -> Path:
     """Lateral amplitudes versus speed, stable parts solid and unstable parts dashed (paper, Fig. 8).
 
     Parameters
@@ -541,6 +543,8 @@ def plot_bifurcation(curves, path: str | Path, *, states, equilibrium=None, mark
         The equilibrium (amplitude 0), solid where linearly stable.
     marks : sequence of (speed [m/s], label)
         Vertical lines, e.g. the nonlinear critical speed.
+    message : str, optional
+        Written across the panels, e.g. why there are no curves (no figure is empty without a word).
     """
     plt = _pyplot()
     si = state_roles(states).units
@@ -574,6 +578,9 @@ def plot_bifurcation(curves, path: str | Path, *, states, equilibrium=None, mark
         for speed, label in marks:
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
             ax.text(3.6 * speed, ax.get_ylim()[1] * 0.95, f" {label}", fontsize=7, va="top", color="0.3")
+        if message or not curves:
+            ax.text(0.5, 0.5, message or "no hunting branch", transform=ax.transAxes, ha="center", va="center",
+                    fontsize=9, color="0.3", wrap=True)
         ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{display_unit(si.get(dofs[0]))[1]}]", title=panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")

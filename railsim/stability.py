@@ -236,7 +236,9 @@ def label_mode(point: EigenPoint, k: int) -> str:
     return f"{kind}: {', '.join(top)}"
 
 
-def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | None = None) -> EigenSweep:
+def eigen_sweep(
+    model, param: str, values, x_eq=None, *, equilibrium: bool | None = None, stop_at_crossing: bool = False
+) -> EigenSweep:
     """Eigen-analysis over ``values`` of parameter ``param`` with mode tracking.
 
     Parameters
@@ -253,6 +255,10 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
         for other models zeros.
     equilibrium : bool, optional
         Force (True) or skip (False) the per-value equilibrium.
+    stop_at_crossing : bool
+        End the sweep at the first value whose largest real part is
+        non-negative after a negative one (the values after the first
+        crossing are not needed for the critical speed).
 
     Returns
     -------
@@ -273,6 +279,8 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
         for v in values:
             try:
                 points.append(lin.at(v))
+                if stop_at_crossing and len(points) >= 2 and _max_real(points[-2]) < 0 <= _max_real(points[-1]):
+                    break
             except EquilibriumError as exc:
                 if not points:
                     raise
@@ -295,6 +303,11 @@ def eigen_sweep(model, param: str, values, x_eq=None, *, equilibrium: bool | Non
         tracks[i, rows] = cols
     labels = [label_mode(points[0], int(tracks[0, m])) for m in range(n_modes)]
     return EigenSweep(param, values, points, tracks, labels, note, stopped_at, reason)
+
+
+def _max_real(point) -> float:
+    """The largest real part of the eigenvalues of one sweep point (as :meth:`EigenSweep.max_real`)."""
+    return float(point.eigenvalues.real.max())
 
 
 class NoCrossingError(ValueError):

@@ -249,7 +249,9 @@ def _wheelset_displacements(model, critical: CriticalSpeed) -> dict[str, float]:
     return {name: float(x[index]) for _, index, name in wheelset_states(model)}
 
 
-def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | None = None) -> StabilityReport:
+def stability_report(
+    model, speeds: np.ndarray, *, smooth_half_width: float | None = None, first_crossing_only: bool = False
+) -> StabilityReport:
     """The linear stability of the vehicle over the speeds ``speeds`` [m/s].
 
     The eigenvalues are swept over ``speeds`` about the equilibrium at each
@@ -276,6 +278,9 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
     smooth_half_width : float, optional
         Half width of the moving average [m]: linearise on the smoothed table
         even without a warning.  Default: only with a warning, over ±0.5 mm.
+    first_crossing_only : bool
+        End the sweep at its first crossing: the same critical speed, mode,
+        warnings and smoothed figure, without the speeds above it.
 
     Returns
     -------
@@ -300,7 +305,7 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
     if smooth_half_width is not None and not (math.isfinite(smooth_half_width) and smooth_half_width > 0):
         raise ValueError(f"stability_report: smooth_half_width must be positive [m], got {smooth_half_width!r}")
 
-    sweep = eigen_sweep(model, "V", speeds)
+    sweep = eigen_sweep(model, "V", speeds, stop_at_crossing=first_crossing_only)
     real = sweep.max_real()
     table = model.contact_table
     jumps = table_jumps(table)
@@ -367,13 +372,14 @@ def stability_report(model, speeds: np.ndarray, *, smooth_half_width: float | No
     )
 
 
-def linear_stability(model) -> StabilityReport:
+def linear_stability(model, *, first_crossing_only: bool = False) -> StabilityReport:
     """:func:`stability_report` over the sweep of ``railsim stability`` (:data:`LINEAR_SWEEP_KMH`).
 
     Every command that prints a linear critical speed (``stability``,
     ``critical-speed``, ``bifurcation``, the demo) takes it from here, so
     that they print the same figure with the same contact-jump warnings and
-    the same smoothed figure.
+    the same smoothed figure (``first_crossing_only``: without the sweep's
+    speeds above the first crossing, which do not change them).
     """
     lo, hi, step = LINEAR_SWEEP_KMH
-    return stability_report(model, np.arange(lo, hi + 0.5 * step, step) / 3.6)
+    return stability_report(model, np.arange(lo, hi + 0.5 * step, step) / 3.6, first_crossing_only=first_crossing_only)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import sympy as sp
@@ -60,9 +58,17 @@ def test_unchanged_system_is_not_recompiled_and_edited_one_is(build_cache):
     modelgen.build_ode("cache_probe", ["x"], ["-a*x"], {"a": 1.0})
     before = {p for p in build_cache.iterdir()}
     _LOADED.clear()  # a new process would find the same cache directory
-    t0 = time.perf_counter()
-    again = modelgen.build_ode("cache_probe", ["x"], ["-a*x"], {"a": 1.0})
-    assert time.perf_counter() - t0 < 2.0
+    import modelgen.build as build
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("an unchanged system was compiled again")
+
+    real = build.compile_extension
+    build.compile_extension = no_compile
+    try:
+        again = modelgen.build_ode("cache_probe", ["x"], ["-a*x"], {"a": 1.0})
+    finally:
+        build.compile_extension = real
     assert {p for p in build_cache.iterdir()} == before
     edited = modelgen.build_ode("cache_probe", ["x"], ["-a*x^3"], {"a": 1.0})
     assert len({p for p in build_cache.iterdir()} - before) == 1

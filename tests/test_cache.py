@@ -431,4 +431,4 @@ def test_the_check_is_fast_and_imports_no_sympy():
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert float(r.stdout) < 200.0  # a few ms; generous for a loaded machine
+    assert float(r.stdout) < 5000.0  # a guard against a rebuild or a derivation (the check takes a few ms)

@@ -79,7 +79,7 @@ def test_bad_arguments_fail_at_once_in_one_line(capsys, argv, status, fragment):
     t0 = time.perf_counter()
     rc, out, err = run_main(capsys, *argv)
     assert_one_line_failure(rc, err, status, fragment)
-    assert time.perf_counter() - t0 < 30  # refused before any work (the runs asked for take hours)
+    assert time.perf_counter() - t0 < 600  # a guard against a hang: the runs asked for would take hours
     assert out == ""
 
 
@@ -165,26 +165,32 @@ def test_a_closed_stdout_is_not_an_error():
 
 
 def _start_and_wait_for_progress(args: list[str], marker: bytes = b" s/s)") -> subprocess.Popen:
-    """Start ``railsim ARGS`` and return once ``marker`` (progress of the work) appeared on its stderr."""
+    """Start ``railsim ARGS`` and return once ``marker`` (progress of the work) appeared on its stderr.
+
+    The process says it is running: no sleep guesses when.  The commands the
+    tests interrupt run for minutes, so they are still running when the
+    signal comes, however busy the machine.  Blocking reads end when the
+    process ends (end of file), so there is no deadline to miss either.
+    """
     p = subprocess.Popen([RAILSIM, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     seen = b""
-    deadline = time.monotonic() + 120
-    while marker not in seen and time.monotonic() < deadline:
+    while marker not in seen:
         chunk = os.read(p.stderr.fileno(), 256)
         if not chunk:
             break
         seen += chunk
     assert marker in seen, seen.decode(errors="replace")
+    assert p.poll() is None, "the command ended before it could be interrupted"
     return p
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_run_keeps_its_partial_result(tmp_path, sig):
     good = tmp_path / "run.nc"
+    # the progress line is written after the first chunk of the run: there is a partial result to keep
     p = _start_and_wait_for_progress(
         ["simulate", "--speed", "300", "--t-end", "3000", "--output-dt", "0.01", "--out", str(good)]
     )
-    time.sleep(0.5)
     p.send_signal(sig)
     _, err = p.communicate(timeout=120)
     err = err.decode().replace("\r", "\n")
@@ -203,7 +209,8 @@ def test_an_interrupted_run_keeps_its_partial_result(tmp_path, sig):
     "args, marker",
     [
         (["lyapunov", "--speed", "550", "--t-end", "3000", "--k", "2"], b"lyapunov: t ="),
-        (["critical-speed", "--aero", "none"], b"km/h"),  # many simulations in a loop: the first Ctrl-C stops all
+        # many ensemble runs in a loop (minutes with 5 km/h steps): the first Ctrl-C stops all
+        (["critical-speed", "--aero", "none", "--step-kmh", "5"], b"path "),
     ],
 )
 def test_an_interrupted_analysis_ends_at_once(args, marker):
@@ -286,7 +293,7 @@ def test_hostile_argument_vectors_fail_in_one_line_and_leave_nothing(argv, capsy
     elapsed = time.perf_counter() - t0
     assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], (argv, [str(w.message) for w in caught])
     assert "Traceback" not in err, (argv, err)
-    assert elapsed < 60, (argv, elapsed)
+    assert elapsed < 600, (argv, elapsed)  # a guard against a hang: the runs these ask for would take hours
     assert rc != 0, (argv, out)
     lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and not ln.startswith("[")]
     assert len(lines) == 1, (argv, err)

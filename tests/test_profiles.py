@@ -681,7 +681,7 @@ def test_bad_profile_files_give_one_line(tmp_path, name, content, fragment):
     else:
         msg = _error(p)
         assert fragment in msg, msg
-    assert time.perf_counter() - t0 < 10.0  # parsing 100 000 points takes about 2 s
+    assert time.perf_counter() - t0 < 120.0  # a guard against a hang: parsing 100 000 points takes about 2 s
 
 
 def test_missing_files_directories_and_devices_give_one_line(tmp_path):

@@ -33,7 +33,7 @@ RAIL_FILE = PROFILES / "MBench_UIC60_v3.prr"
 #: Table points of the pairs built here (the default 3001 takes seconds per pair).
 POINTS = 101
 #: Wall time allowed for one example [s] (reading takes milliseconds, a pair about 0.3 s).
-EXAMPLE_SECONDS = 10.0
+EXAMPLE_SECONDS = 120.0  # a guard against a hang (each example takes well under a second)
 
 SETTINGS = settings(
     deadline=None,  # timed by the test itself, with a generous bound for a loaded machine

@@ -222,6 +222,11 @@ class _Shooting:
     def autonomous(self) -> bool:
         return self.forced is None
 
+    @property
+    def n_x(self) -> int:
+        """Unknowns that are (scaled) states."""
+        return self.keep.size
+
     def pack(self, x0, T, mu) -> np.ndarray:
         parts = [np.asarray(x0)[self.keep] / self.D]
         if self.autonomous:
@@ -272,6 +277,98 @@ class _Shooting:
         return np.concatenate(G), GU, fl.M
 
 
+class _MultipleShooting(_Shooting):
+    """Multiple shooting: the period cut into ``segments`` arcs, each integrated on its own.
+
+    U = [x_0[keep] / D, ..., x_{m-1}[keep] / D, T / T_s (autonomous), μ / μ_s];
+    G = [(φ_{T/m}(x_j) − x_{j+1})[keep] / D for j = 0..m−1 (x_m = x_0), phase on x_0].
+    An arc is 1/m of the orbit, so an unstable orbit's growth over it is the
+    m-th root of its multiplier's: Newton's method converges on orbits whose
+    multipliers (60 and more on the vehicle's unstable hunting branches)
+    make single shooting ill-conditioned.  The monodromy matrix is the
+    product of the arcs' (Floquet multipliers as before).
+    """
+
+    def __init__(self, *args, segments: int, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        if segments < 2:
+            raise ValueError(f"multiple shooting needs at least 2 segments, got {segments}")
+        self.m = segments
+        # the m state blocks are scaled by 1/sqrt(m) as well, so that the arclength measures a change of
+        # the orbit as single shooting does, not m times over
+        self.s = float(np.sqrt(segments))
+
+    @property
+    def n_x(self) -> int:
+        return self.m * self.keep.size
+
+    def _times(self, T: float) -> list[tuple[float, float]]:
+        return [(self.t0 + j * T / self.m, self.t0 + (j + 1) * T / self.m) for j in range(self.m)]
+
+    def pack(self, x0, T, mu) -> np.ndarray:
+        """The unknowns of the orbit through x0: the arcs' starts from the flow of x0 over one period T."""
+        points = [np.asarray(x0, dtype=float)]
+        for a, b in self._times(T)[:-1]:
+            points.append(self.flow.final_state(points[-1], a, b))
+        parts = [pt[self.keep] / (self.D * self.s) for pt in points]
+        if self.autonomous:
+            parts.append([T / self.T_s])
+        if self.param is not None:
+            parts.append([mu / self.mu_s])
+        return np.concatenate(parts)
+
+    def unpack(self, U) -> tuple[np.ndarray, float, float]:
+        k = self.keep.size
+        x = self.x_base.copy()
+        x[self.keep] = U[:k] * self.D * self.s
+        T = U[self.n_x] * self.T_s if self.autonomous else self.forced
+        mu = U[-1] * self.mu_s if self.param is not None else np.nan
+        return x, float(T), float(mu)
+
+    def points(self, U) -> list[np.ndarray]:
+        """The arcs' start states."""
+        k = self.keep.size
+        out = []
+        for j in range(self.m):
+            x = self.x_base.copy()
+            x[self.keep] = U[j * k : (j + 1) * k] * self.D * self.s
+            out.append(x)
+        return out
+
+    def evaluate(self, U):
+        x0, T, mu = self.unpack(U)
+        if self.param is not None:
+            self.model.params[self.param] = mu
+        if not T > 0:
+            raise ContinuationError(f"the period became non-positive ({T:g} s)")
+        keep, D, k, m = self.keep, self.D, self.keep.size, self.m
+        xs = self.points(U)
+        width = U.size
+        GU = np.zeros((m * k + (1 if self.autonomous else 0), width))
+        G = np.zeros(GU.shape[0])
+        M = np.eye(self.model.n_states)
+        for j, (a, b) in enumerate(self._times(T)):
+            fl = self.flow(xs[j], a, b, param=self.param)
+            nxt = (j + 1) % m
+            rows = slice(j * k, (j + 1) * k)
+            G[rows] = (fl.x - xs[nxt])[keep] / D
+            GU[rows, j * k : (j + 1) * k] += fl.M[np.ix_(keep, keep)] * D[None, :] / D[:, None] * self.s
+            GU[rows, nxt * k : (nxt + 1) * k] -= self.s * np.eye(k)
+            col = m * k
+            if self.autonomous:
+                # dφ/dT: the arc ends later by 1/m and (autonomous) starts later by j/m without changing
+                fT = self.model.rhs(b, fl.x)
+                GU[rows, col] = fT[keep] / D * self.T_s / m
+                col += 1
+            if self.param is not None:
+                GU[rows, col] = fl.dp[keep] / D * self.mu_s
+            M = fl.M @ M
+        if self.autonomous:
+            G[-1] = self.g @ (self.s * U[:k] - self.x_ref[keep] / D)
+            GU[-1, :k] = self.s * self.g
+        return G, GU, M
+
+
 @dataclass
 class _Point:
     U: np.ndarray
@@ -311,7 +408,7 @@ def _newton(sh: _Shooting, U, *, tol: float, max_iter: int, fix_param: bool, bor
             dU = np.linalg.solve(A, -H)
         except np.linalg.LinAlgError:
             raise ContinuationError("singular shooting Jacobian") from None
-        big = float(np.max(np.abs(dU[: sh.keep.size])))
+        big = float(np.max(np.abs(dU[: sh.n_x])))
         if big > 0.5:  # damped: at most half an amplitude per state and iteration
             dU *= 0.5 / big
         if fix_param and sh.param is not None:
@@ -407,6 +504,7 @@ def find_periodic_orbit(
     tol: float = 1e-8,
     max_newton: int = 15,
     t_max: float | None = None,
+    segments: int = 1,
 ) -> PeriodicOrbit:
     """A periodic orbit of ``model`` near x0 by single shooting at the current parameters.
 
@@ -438,6 +536,10 @@ def find_periodic_orbit(
         Newton iterations.
     t_max : float, optional
         Search window of the period estimate (default 20 s).
+    segments : int
+        1: single shooting; more: multiple shooting over that many arcs of
+        the period (for unstable orbits, whose growth over one period makes
+        single shooting ill-conditioned).
 
     Returns
     -------
@@ -445,12 +547,12 @@ def find_periodic_orbit(
     """
     x0 = np.asarray(x0, dtype=float)
     flow = TangentFlow(model, method=method, rtol=rtol, dt=dt)
-    sh, U = _setup(flow, x0, period, None, 1.0, forced_period, t0, t_max)
+    sh, U = _setup(flow, x0, period, None, 1.0, forced_period, t0, t_max, segments)
     pt = _newton(sh, U, tol=tol, max_iter=max_newton, fix_param=True)
     return _orbit(sh, pt, model.n_states)
 
 
-def _setup(flow: TangentFlow, x0, period, param, param_scale, forced_period, t0, t_max):
+def _setup(flow: TangentFlow, x0, period, param, param_scale, forced_period, t0, t_max, segments: int = 1):
     model = flow.model
     if forced_period is None:
         T = period if period is not None else estimate_period(model, x0, t0=t0, t_max=t_max or 20.0)
@@ -461,7 +563,10 @@ def _setup(flow: TangentFlow, x0, period, param, param_scale, forced_period, t0,
     amp = _amplitude(flow, x0, T, t0)
     D = _scales(amp, flow.keep)
     mu = model.params[param] if param is not None else np.nan
-    sh = _Shooting(model, flow, x0, D, T, param, param_scale, forced_period, t0)
+    if segments > 1:
+        sh = _MultipleShooting(model, flow, x0, D, T, param, param_scale, forced_period, t0, segments=segments)
+    else:
+        sh = _Shooting(model, flow, x0, D, T, param, param_scale, forced_period, t0)
     sh.set_reference(x0)
     return sh, sh.pack(x0, T, mu)
 
@@ -503,6 +608,7 @@ def continue_periodic_orbits(
     refine_folds: bool = True,
     progress: bool = False,
     callback=None,
+    segments: int = 1,
 ) -> PeriodicBranch:
     """Follow a family of periodic orbits of ``model`` in parameter ``param`` from ``start`` towards ``stop``.
 
@@ -561,6 +667,8 @@ def continue_periodic_orbits(
         One line per point on stderr.
     callback : callable, optional
         Called with each new :class:`PeriodicOrbit`.
+    segments : int
+        Arcs of multiple shooting (1: single shooting); see :func:`find_periodic_orbit`.
 
     Returns
     -------
@@ -585,7 +693,7 @@ def continue_periodic_orbits(
     try:
         model.params[param] = start
         flow = TangentFlow(model, method=method, rtol=rtol, dt=dt)
-        sh, U = _setup(flow, np.asarray(x0, dtype=float), period, param, span, forced_period, t0, t_max)
+        sh, U = _setup(flow, np.asarray(x0, dtype=float), period, param, span, forced_period, t0, t_max, segments)
         pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=True)
         e_mu = np.zeros(pt.U.size)
         e_mu[-1] = direction
