@@ -21,9 +21,9 @@ How every attractor in the range is found:
    that continuation from below reaches (hysteresis) and the ones born at
    a Hopf point.
 4. *Branches*: the attractors of each speed are told apart (frequency
-   within 10 %, amplitudes within 30 %); attractors at neighbouring speeds
-   that a member carried from one to the other, or that are alike, are one
-   branch.  Duplicates (the same attractor reached from several
+   the same bogies hunting, sizes within 35 %, periodic ones within 10 % in
+   frequency); attractors at neighbouring speeds that a member carried from
+   one to the other (sizes within 50 %) are one branch.  Duplicates (the same attractor reached from several
    disturbances, or by both sweeps) are one.
 5. *Folds*: a branch that ends inside the range is bisected on an ensemble
    of its members (:func:`railsim.hunting.follow_hunting`'s bisection) to
@@ -45,6 +45,7 @@ import numpy as np
 
 from railsim.attractors import Attractor
 from railsim.hunting import EnsembleSettings, Member, run_members, start_members
+from railsim.state_roles import wheelset_lateral
 
 __all__ = ["AttractorBranch", "BifurcationDiagram", "BranchPoint", "bifurcation_diagram"]
 
@@ -95,6 +96,9 @@ class AttractorBranch:
         The periodic orbits continued by shooting (stable and unstable), or None.
     ensemble : EnsemblePath or None
         The bisection of the lower end (members, spread).
+    hopf : CriticalSpeedResult or None
+        The periodic orbits born at the Hopf point that meet this branch's fold (its unstable part), when the
+        shooting from the branch has its own result.
     notes : list of str
     """
 
@@ -106,6 +110,7 @@ class AttractorBranch:
     path: object = None
     shooting: object = None
     ensemble: object = None
+    hopf: object = None
     notes: list[str] = field(default_factory=list)
 
 
@@ -164,17 +169,25 @@ def _log(progress: bool, text: str) -> None:
         sys.stderr.flush()
 
 
-def _alike(a: Attractor, b: Attractor, amplitude_tol: float = 0.3) -> bool:
-    """The same attractor: every amplitude within ``amplitude_tol`` of the larger size (0.4 when one of them is
-    not periodic: the size of a chaotic or modulated motion fluctuates), and, for two periodic ones,
-    frequencies within 10 % (the returns of a motion that is not periodic do not give it a frequency)."""
-    periodic = a.motion == "periodic" and b.motion == "periodic"
-    fa, fb = a.frequency, b.frequency
-    if periodic and np.isfinite(fa) and np.isfinite(fb) and abs(fa - fb) > 0.1 * max(fa, fb):
+def _pattern(a: Attractor, wheelsets: tuple[str, ...]) -> tuple[bool, ...]:
+    """Which wheelsets take part in the motion (half range at least 30 % of its size)."""
+    return tuple(a.amplitudes.get(n, 0.0) >= 0.3 * a.size for n in wheelsets)
+
+
+def _alike(a: Attractor, b: Attractor, wheelsets: tuple[str, ...], size_tol: float = 0.35) -> bool:
+    """The same attractor: the same wheelsets take part (the same bogies hunt), sizes within ``size_tol`` of the
+    larger one, and, for two periodic ones, frequencies within 10 %.  The amplitudes of the single DOFs are not
+    compared: those of a quasi-periodic or chaotic motion (bogies hunting unlocked) change from record to record,
+    and so do its returns to the section, which give it no frequency."""
+    if _pattern(a, wheelsets) != _pattern(b, wheelsets):
         return False
-    tol = amplitude_tol if periodic else max(amplitude_tol, 0.4)
-    scale = max(a.size, b.size)
-    return all(abs(a.amplitudes.get(n, 0.0) - b.amplitudes.get(n, 0.0)) <= tol * scale for n in a.amplitudes)
+    if abs(a.size - b.size) > size_tol * max(a.size, b.size):
+        return False
+    if a.motion == "periodic" and b.motion == "periodic":
+        fa, fb = a.frequency, b.frequency
+        if np.isfinite(fa) and np.isfinite(fb) and abs(fa - fb) > 0.1 * max(fa, fb):
+            return False
+    return True
 
 
 @dataclass
@@ -195,6 +208,7 @@ class _Sweeps:
     def __init__(self, model, speeds, settings, clearance, progress):
         self.model, self.speeds, self.settings = model, speeds, settings
         self.clearance, self.progress = clearance, progress
+        self.wheelsets = tuple(wheelset_lateral(model))
         self.records: list[_Record] = []
         self.simulated = 0.0
         self.next_id = 0
@@ -253,7 +267,7 @@ class _Sweeps:
             # fresh hunters of this speed join, unless an attractor alike is carried already
             for m, rec in fresh.get(k, []):
                 a = self.records[rec].attractor
-                if not any(_alike(a, self.records[r].attractor) for _, r in alive):
+                if not any(_alike(a, self.records[r].attractor, self.wheelsets) for _, r in alive):
                     clone = Member(self.next_id, m.origin, 0, -1, m.state.copy(), m.speed, m.section, m.section_value,
                                    m.frequency, reference=m.reference, attractor=m.attractor)
                     self.next_id += 1
@@ -275,7 +289,8 @@ class _Sweeps:
             parent[find(i)] = find(j)
 
         for i, r in enumerate(self.records):
-            if r.came_from is not None and _alike(r.attractor, self.records[r.came_from].attractor, 0.5):
+            carried = r.came_from is not None
+            if carried and _alike(r.attractor, self.records[r.came_from].attractor, self.wheelsets, 0.5):
                 union(i, r.came_from)
         by_k: dict[int, list[int]] = {}
         for i, r in enumerate(self.records):
@@ -283,7 +298,7 @@ class _Sweeps:
         for idx in by_k.values():
             for a in idx:
                 for b in idx:
-                    if a < b and _alike(self.records[a].attractor, self.records[b].attractor):
+                    if a < b and _alike(self.records[a].attractor, self.records[b].attractor, self.wheelsets):
                         union(a, b)
         groups: dict[int, list[int]] = {}
         for i in range(n):
@@ -367,12 +382,10 @@ def bifurcation_diagram(
             best = max(recs, key=lambda r: r.attractor.size)
             points.append(BranchPoint(float(speeds[k]), best.attractor, best.state, {r.how for r in recs}))
         top = max(points, key=lambda p: p.attractor.size)
-        a = top.attractor
-        kind = "bogie hunting" if a.frequency < 8.0 else "wheelset cycle"
-        name = f"{kind} {a.frequency:.2f} Hz, {1e3 * a.size:.2f} mm at {3.6 * top.speed:.0f} km/h"
+        name = branch_name(model, top.attractor, top.speed)
         out_branches.append(AttractorBranch(name, points, end_above=min(by_k) > 0 and max(by_k) < n - 1))
     # the same attractor found as two branches (e.g. by a sweep each): merged when alike wherever both exist
-    out_branches = _merged(out_branches)
+    out_branches = _merged(out_branches, sw.wheelsets)
     for br in out_branches:
         lowest_k = int(np.searchsorted(speeds, br.points[0].speed))
         if lowest_k > 0 and refine_folds:
@@ -391,16 +404,20 @@ def bifurcation_diagram(
         )
         if shooting_branch:
             br.shooting = _continue(model, br, speeds, shooting, notes, progress)
+    if shooting_branch and v_lin is not None and speeds[0] <= v_lin <= speeds[-1]:
+        _from_hopf(model, report, speeds, out_branches, notes, progress)
     if not out_branches:
         notes.append(
             f"no hunting anywhere in {3.6 * speeds[0]:.0f}-{3.6 * speeds[-1]:.0f} km/h: every disturbance of "
             "every speed decays, and no sweep carried a motion into the range"
         )
-    triples = [
-        (HuntingBranch(br.name, ", ".join(sorted(set().union(*(p.found_by for p in br.points)))),
-                       br.path.branch[-1]), br.path, br.shooting)
-        for br in out_branches
-    ]
+    triples = []
+    for br in out_branches:
+        if br.points:
+            found = ", ".join(sorted(set().union(*(p.found_by for p in br.points))))
+            triples.append((HuntingBranch(br.name, found, br.path.branch[-1]), br.path, br.shooting))
+        else:  # orbits from the Hopf point alone
+            triples.append((HuntingBranch(br.name, "the Hopf point", br.shooting.branch[0]), None, br.shooting))
     for br in out_branches:
         notes.extend(f"{br.name}: {t}" for t in br.notes)
     diagram = BifurcationDiagram(speeds, triples, out_branches, eq_stable, v_lin, report, notes, sw.simulated)
@@ -412,17 +429,40 @@ def bifurcation_diagram(
     return diagram
 
 
-def _merged(branches: list[AttractorBranch]) -> list[AttractorBranch]:
+def branch_name(model, a: Attractor, speed: float) -> str:
+    """E.g. ``wheelset cycle of the front bogie, 20.77 Hz, 1.36 mm at 600 km/h``: the kind by frequency (bogie
+    hunting below 8 Hz) and what takes part (the wheelsets that move by 30 % of the size or more: a bogie's,
+    both bogies', or the wheelsets by number)."""
+    from railsim.state_roles import bogie_dofs
+
+    kind = "bogie hunting" if a.frequency < 8.0 else "wheelset cycle"
+    wheelsets = wheelset_lateral(model)
+    moving = {n for n in wheelsets if a.amplitudes.get(n, 0.0) >= 0.3 * a.size}
+    bogies = bogie_dofs(model)
+    whole = [b for b, (ys, _) in sorted(bogies.items()) if moving == {n for n in ys if n in wheelsets}]
+    if len(bogies) >= 2 and whole:
+        kind += f" of the {dict(zip(sorted(bogies), ('front', 'rear'))).get(whole[0], f'{whole[0]}.')} bogie"
+    elif len(bogies) >= 2 and moving == set(wheelsets):
+        kind += " of both bogies" if len(bogies) == 2 else " of every bogie"
+    elif len(wheelsets) > 1 and moving:
+        numbers = [str(k + 1) for k, n in enumerate(wheelsets) if n in moving]
+        kind += f" of wheelset{'s' if len(numbers) > 1 else ''} {', '.join(numbers)}"
+    freq = f"{a.frequency:.2f} Hz" if np.isfinite(a.frequency) else "no frequency"
+    return f"{kind}, {freq}, {1e3 * a.size:.2f} mm at {3.6 * speed:.0f} km/h"
+
+
+def _merged(branches: list[AttractorBranch], wheelsets: tuple[str, ...]) -> list[AttractorBranch]:
     """Branches that are the same attractor wherever both exist, as one."""
     out: list[AttractorBranch] = []
     for br in branches:
         for other in out:
             common = {p.speed for p in br.points} & {p.speed for p in other.points}
-            if common and all(
+            alike = [
                 _alike(next(p for p in br.points if p.speed == v).attractor,
-                       next(p for p in other.points if p.speed == v).attractor)
+                       next(p for p in other.points if p.speed == v).attractor, wheelsets)
                 for v in common
-            ):
+            ]
+            if common and 2 * sum(alike) > len(alike):  # alike at most of the speeds both are found at
                 mine = {p.speed: p for p in other.points}
                 for p in br.points:
                     if p.speed in mine:
@@ -465,6 +505,58 @@ def _refine(model, br: AttractorBranch, below: float, settings, clearance, progr
         br.notes.append(f"the lower end was not bracketed: a member still hunts at {3.6 * below:.1f} km/h")
 
 
+def _from_hopf(model, report, speeds, branches: list[AttractorBranch], notes: list[str], progress: bool) -> None:
+    """The orbits born at the Hopf point (the linear critical speed in the range), continued by shooting; given to
+    the simulated branch whose fold they reach (the unstable branch between the Hopf point and the fold of a
+    subcritical one), or kept as a branch of their own."""
+    from railsim.critical import hopf_branch
+
+    v_lin = report.critical.speed
+    _log(progress, f"  shooting from the Hopf point at {3.6 * v_lin:.1f} km/h ...")
+    try:
+        res = hopf_branch(model, report, float(speeds[0]), v_other=float(speeds[-1]), progress=progress)
+    except Exception as exc:  # noqa: BLE001 - the simulated branches are still worth showing
+        notes.append(f"shooting from the Hopf point at {3.6 * v_lin:.1f} km/h: {type(exc).__name__}: {exc}")
+        return
+    branch = res.details["branch"]
+    reached = float(np.min(branch.param))
+    if res.speed is None and branch.status == "step-size" and _at_a_turn(branch.param):
+        # the corrector failed where the speed had stopped moving: at the fold (where a torus bifurcation of
+        # the orbits, the quasi-periodic motion beside it, defeats Newton's method); the speed reached is the fold
+        res.speed = float(branch.param[-1])
+        res.details["fold_estimate"] = "the speed where the continuation stalled at the turning point"
+    how = f"from the Hopf point at {3.6 * v_lin:.1f} km/h, {len(branch)} orbits"
+    if res.speed is not None:
+        how += f", fold {3.6 * res.speed:.2f} km/h"
+    else:
+        how += f" down to {3.6 * reached:.2f} km/h ({branch.message})"
+    end = res.speed if res.speed is not None else reached
+    near = [b for b in branches if b.fold is not None and abs(b.fold / end - 1) < 0.02]
+    if near:
+        b = min(near, key=lambda b: abs(b.fold - end))
+        if b.shooting is None or b.shooting.speed is None:
+            b.shooting = res
+        else:
+            b.hopf = res
+        b.notes.append(
+            f"the periodic orbits {how}: they meet the simulated fold at {3.6 * b.fold:.2f} km/h "
+            f"({100 * (end / b.fold - 1):+.2f} %)"
+        )
+        return
+    notes.append(f"the periodic orbits {how}: no simulated branch ends there")
+    branches.append(AttractorBranch(f"orbits from the Hopf point at {3.6 * v_lin:.1f} km/h", [], shooting=res))
+
+
+def _at_a_turn(param: np.ndarray) -> bool:
+    """Whether the parameter came to rest along the last orbits of a branch (steps shrinking to below 1e-4 of
+    its span): the continuation reached a turning point."""
+    if param.size < 4:
+        return False
+    steps = np.abs(np.diff(param[-4:]))
+    span = float(np.ptp(param)) or 1.0
+    return bool(steps[-1] < 1e-4 * span and steps[-1] <= steps[0])
+
+
 def _continue(model, br: AttractorBranch, speeds, shooting, notes: list[str], progress: bool):
     """Shooting from the branch's lowest periodic point, through its fold and on (stable and unstable)."""
     periodic = [p for p in br.points if p.attractor.motion == "periodic"]
@@ -477,7 +569,8 @@ def _continue(model, br: AttractorBranch, speeds, shooting, notes: list[str], pr
     _log(progress, f"  {br.name}: shooting from {3.6 * start.speed:.1f} km/h ...")
     try:
         res = shooting(model, start.state, start.speed, float(speeds[0]), period=1.0 / start.attractor.frequency,
-                       max_folds=None, max_points=80, progress=progress)
+                       max_folds=None, max_points=80, progress=progress, segments=4,
+                       bounds=(float(speeds[0]), float(speeds[-1])))
     except Exception as exc:  # noqa: BLE001 - the simulated branch is still worth showing
         br.notes.append(f"shooting from {3.6 * start.speed:.1f} km/h: {type(exc).__name__}: {exc}")
         return None

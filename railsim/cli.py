@@ -759,8 +759,10 @@ def cmd_bifurcation(args) -> int:
         from railsim.plots import branch_curves, plot_bifurcation
 
         curves, marks = [], []
-        for b, path, shoot in diag.branches:
+        for (b, path, shoot), br in zip(diag.branches, diag.attractor_branches):
             curves += branch_curves(path, shoot, b.name)
+            if br.hopf is not None:
+                curves += branch_curves(None, br.hopf, f"{b.name}, from the Hopf point")
             if path is not None and path.speed:
                 marks.append((path.speed, f"fold {3.6 * path.speed:.1f}"))
         if diag.linear_speed is not None and speeds[0] <= diag.linear_speed <= speeds[-1]:

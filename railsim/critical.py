@@ -555,6 +555,93 @@ def shooting(
     return _shooting_result(branch, state_roles(model))
 
 
+def hopf_branch(
+    model,
+    linear,
+    v_stop: float,
+    *,
+    v_other: float | None = None,
+    amplitudes: tuple[float, ...] = (2e-5, 5e-5, 1e-4, 2e-4, 5e-4),
+    dt: float = 1e-4,
+    tol: float = 1e-6,
+    segments: int = 4,
+    max_points: int = 80,
+    progress: bool = False,
+) -> CriticalSpeedResult:
+    """The periodic orbits born at the Hopf point of the linear analysis, continued by shooting.
+
+    The first orbit is guessed from the equilibrium at the linear critical
+    speed and the critical eigenvector, turned so that its largest
+    displacement is real and scaled to the first of ``amplitudes`` there [m
+    or rad] from which Newton's method converges (very near the Hopf point the
+    orbit's speed hardly depends on it: the larger ones are better
+    conditioned), with the period of its eigenvalue; its amplitude along that vector is held while Newton's
+    method finds its speed (:func:`railsim.analysis.continue_periodic_orbits`
+    with ``amplitude_direction``), and the branch is followed towards
+    growing amplitude, through its folds and on, as long as it stays
+    between ``v_stop`` and ``v_other`` [m/s] (default: 10 % beyond the
+    linear critical speed on the other side; the branch may leave the
+    Hopf point to either side and turn back at a fold).  Multiple
+    shooting over ``segments`` arcs, RK4 at ``dt`` (the flow of the path
+    following).  For a subcritical Hopf point this is the unstable branch
+    of cycles that ends at the fold of the hunting cycles.
+
+    Parameters
+    ----------
+    linear : StabilityReport
+        With the critical speed and its eigen-analysis (``linear.critical``).
+    """
+    from railsim.analysis.periodic import continue_periodic_orbits
+
+    crit = linear.critical
+    if crit is None:
+        raise ValueError("hopf_branch: the linear analysis has no critical speed")
+    p = crit.point
+    lam = p.eigenvalues[0]
+    if not lam.imag > 0:
+        raise ContinuationErrorLike("the mode that loses stability is not oscillatory: no Hopf point")
+    # the eigenvector turned so that its largest displacement is real: its real part is the mode at its peak
+    v = np.zeros(model.n_states, dtype=complex)
+    for name, c in zip(p.states, p.vectors[:, 0]):
+        v[model.state_index(name)] = c
+    positions = [k for k, info in enumerate(model.state_info) if info["kind"] == "position" and not info.get("spin")]
+    k = max(positions or range(model.n_states), key=lambda j: abs(v[j]))
+    if not abs(v[k]) > 0:
+        raise ContinuationErrorLike("the critical eigenvector does not move the bodies")
+    e = (v * np.conj(v[k]) / abs(v[k])).real
+    other = crit.speed + 0.1 * crit.speed * (1.0 if v_stop < crit.speed else -1.0) if v_other is None else v_other
+    lo, hi = sorted((other, v_stop))
+    from railsim.analysis.flow import FlowError
+    from railsim.analysis.periodic import ContinuationError
+
+    saved = model.params["V"]
+    failures = []
+    try:
+        for amplitude in amplitudes:
+            model.params["V"] = crit.speed
+            try:
+                branch = continue_periodic_orbits(
+                    model, "V", p.x_eq + (amplitude / abs(e[k])) * e, crit.speed, v_stop,
+                    period=2 * np.pi / lam.imag, method="rk4", dt=dt, tol=tol, segments=segments,
+                    amplitude_direction=e, max_points=max_points, progress=progress,
+                    # the arclength counts every state in units of its amplitude: a step of the whole range grows
+                    # the orbit by some 20 %, what it takes to get from the Hopf point to a fold in tens of orbits
+                    step=0.2 * abs(hi - lo), max_step=abs(hi - lo), min_step=1e-4 * abs(hi - lo), bounds=(lo, hi),
+                )
+                break
+            except (ContinuationError, FlowError) as exc:
+                failures.append(f"{amplitude:g}: {exc}")
+        else:
+            raise ContinuationErrorLike("no first orbit at the Hopf point from amplitudes " + "; ".join(failures))
+    finally:
+        model.params["V"] = saved
+    return _shooting_result(branch, state_roles(model))
+
+
+class ContinuationErrorLike(NumericalError):
+    """A Hopf branch cannot be started (no oscillatory critical mode)."""
+
+
 def _shooting_result(branch, roles: StateRoles) -> CriticalSpeedResult:
     """A continued branch as a CriticalSpeedResult: the first fold (if any) and every orbit."""
     names = roles.lateral()

@@ -191,6 +191,7 @@ def bifurcation_json(diag, model, *, aero: str, plot: str | None = None) -> dict
                 else None,
                 "simulated": [cycle_json(s) for s in sorted(path.branch, key=lambda s: s.speed)] if path else [],
                 "orbits": [cycle_json(s) for s in orbits],
+                "hopf_orbits": [] if br.hopf is None else [cycle_json(s) for s in br.hopf.branch],
                 "attractors": [
                     {"speed_kmh": 3.6 * p.speed, **attractor_json(p.attractor), "found_by": sorted(p.found_by)}
                     for p in br.points

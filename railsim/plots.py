@@ -575,9 +575,9 @@ def plot_bifurcation(
             ax.plot(np.where(st_eq, v_eq, np.nan), np.zeros_like(v_eq), "k-", lw=1.0)
             ax.plot(np.where(~st_eq, v_eq, np.nan), np.zeros_like(v_eq), "k--", lw=1.0)
         ax.set_ylim(bottom=0.0)
-        for speed, label in marks:
+        for k, (speed, label) in enumerate(sorted(marks, key=lambda m: m[0])):  # labels one below the other
             ax.axvline(3.6 * speed, color="0.5", lw=0.8, ls=":")
-            ax.text(3.6 * speed, ax.get_ylim()[1] * 0.95, f" {label}", fontsize=7, va="top", color="0.3")
+            ax.text(3.6 * speed, ax.get_ylim()[1] * (0.95 - 0.07 * k), f" {label}", fontsize=7, va="top", color="0.3")
         if message or not curves:
             ax.text(0.5, 0.5, message or "no hunting branch", transform=ax.transAxes, ha="center", va="center",
                     fontsize=9, color="0.3", wrap=True)

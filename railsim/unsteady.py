@@ -239,7 +239,9 @@ def unsteady_critical_speed(
         try:
             model.params["k_unsteady"] = 0.0
             _log(progress, "steady loads alone: nonlinear critical speed")
-            st = nonlinear_critical_speed(model, method="path", start=start, lowest=lowest, step=step, linear=False)
+            st = nonlinear_critical_speed(
+                model, method="path", start=start, lowest=lowest, step=step, linear=False, characterise_attractor=False
+            )
             result.steady_speed = st.speed
             notes.extend(f"steady loads: {n}" for n in st.notes)
         finally:

@@ -235,11 +235,15 @@ class _Shooting:
             parts.append([mu / self.mu_s])
         return np.concatenate(parts)
 
+    #: Extra scale of the state unknowns (multiple shooting: sqrt of the arcs).
+    s = 1.0
+
     def unpack(self, U) -> tuple[np.ndarray, float, float]:
-        m = self.keep.size
+        """The orbit's first point, its period and the parameter from the unknowns."""
+        k = self.keep.size
         x = self.x_base.copy()
-        x[self.keep] = U[:m] * self.D
-        T = U[m] * self.T_s if self.autonomous else self.forced
+        x[self.keep] = U[:k] * self.D * self.s
+        T = U[self.n_x] * self.T_s if self.autonomous else self.forced
         mu = U[-1] * self.mu_s if self.param is not None else np.nan
         return x, float(T), float(mu)
 
@@ -316,14 +320,6 @@ class _MultipleShooting(_Shooting):
         if self.param is not None:
             parts.append([mu / self.mu_s])
         return np.concatenate(parts)
-
-    def unpack(self, U) -> tuple[np.ndarray, float, float]:
-        k = self.keep.size
-        x = self.x_base.copy()
-        x[self.keep] = U[:k] * self.D * self.s
-        T = U[self.n_x] * self.T_s if self.autonomous else self.forced
-        mu = U[-1] * self.mu_s if self.param is not None else np.nan
-        return x, float(T), float(mu)
 
     def points(self, U) -> list[np.ndarray]:
         """The arcs' start states."""
@@ -609,6 +605,8 @@ def continue_periodic_orbits(
     progress: bool = False,
     callback=None,
     segments: int = 1,
+    amplitude_direction=None,
+    bounds: tuple[float, float] | None = None,
 ) -> PeriodicBranch:
     """Follow a family of periodic orbits of ``model`` in parameter ``param`` from ``start`` towards ``stop``.
 
@@ -669,6 +667,17 @@ def continue_periodic_orbits(
         Called with each new :class:`PeriodicOrbit`.
     segments : int
         Arcs of multiple shooting (1: single shooting); see :func:`find_periodic_orbit`.
+    amplitude_direction : array_like, optional
+        A state-space direction (e.g. the real part of the critical
+        eigenvector at a Hopf point, x0 a small step along it from the
+        equilibrium): the first orbit is found with its amplitude along this
+        direction held and the parameter free, and the branch is followed
+        towards growing amplitude.  ``start`` is then the parameter's first
+        guess (e.g. the linear critical value); the branch may turn to
+        either side of it.
+    bounds : (float, float), optional
+        The parameter range the branch is followed in (default: between
+        ``start`` and ``stop``), e.g. both sides of a Hopf point.
 
     Returns
     -------
@@ -679,7 +688,7 @@ def continue_periodic_orbits(
     span = abs(stop - start)
     if not (np.isfinite(start) and np.isfinite(stop) and span > 0):
         raise ValueError(f"continue_periodic_orbits: need finite start != stop, got {start!r}, {stop!r}")
-    lo, hi = min(start, stop), max(start, stop)
+    lo, hi = (min(start, stop), max(start, stop)) if bounds is None else (min(bounds), max(bounds))
     direction = 1.0 if stop > start else -1.0
     ds = (step if step is not None else span / 40) / span
     ds_max = (max_step if max_step is not None else span / 10) / span
@@ -694,13 +703,25 @@ def continue_periodic_orbits(
         model.params[param] = start
         flow = TangentFlow(model, method=method, rtol=rtol, dt=dt)
         sh, U = _setup(flow, np.asarray(x0, dtype=float), period, param, span, forced_period, t0, t_max, segments)
-        pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=True)
-        e_mu = np.zeros(pt.U.size)
-        e_mu[-1] = direction
-        tau = _tangent(pt.GU, e_mu)
+        if amplitude_direction is None:
+            pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=True)
+            e_mu = np.zeros(pt.U.size)
+            e_mu[-1] = direction
+            tau = _tangent(pt.GU, e_mu)
+        else:
+            # near a Hopf point: the first orbit keeps the amplitude of x0 along the direction and finds its
+            # parameter; the branch is followed towards growing amplitude
+            e_a = np.zeros(U.size)
+            e_a[: sh.keep.size] = np.asarray(amplitude_direction, dtype=float)[sh.keep] / sh.D
+            if not np.linalg.norm(e_a) > 0:
+                raise ContinuationError("the amplitude direction has no component on the non-neutral states")
+            e_a /= np.linalg.norm(e_a)
+            pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=False, border=(e_a, U))
+            tau = _tangent(pt.GU, e_a)
         orbits.append(_orbit(sh, pt, n))
         T0 = orbits[0].period
-        amp0 = float(np.max(orbits[0].amplitude[sh.keep] / sh.D))
+        D0 = sh.D.copy()  # the first scales: sizes are measured in them whatever rescaling follows
+        amp0 = float(np.max(orbits[0].amplitude[sh.keep] / D0))
         sizes = [1.0]  # orbit size relative to the first
         _report(progress, callback, orbits[-1], param)
         while len(orbits) < max_points:
@@ -721,7 +742,7 @@ def continue_periodic_orbits(
             if mu < lo - 1e-12 * span or mu > hi + 1e-12 * span:
                 status, message = "range", f"{param} left [{lo:g}, {hi:g}]"
                 break
-            size = float(np.max(orbit.amplitude[sh.keep] / sh.D)) / amp0
+            size = float(np.max(orbit.amplitude[sh.keep] / D0)) / amp0
             turned = new_tau[-1] * tau[-1] < 0  # the parameter turned: a fold between the two points
             if size < 0.1 and (turned or size < sizes[-1]):
                 # a small orbit still shrinking, or one that turned (an orbit through zero amplitude
@@ -745,6 +766,12 @@ def continue_periodic_orbits(
             orbits.append(orbit)
             _report(progress, callback, orbit, param)
             pt, tau = new, new_tau
+            grown = float(np.max(orbit.amplitude[sh.keep] / sh.D))
+            if grown > 3.0 or grown < 1.0 / 3.0:
+                # the orbit has grown (from a Hopf point) or shrunk threefold: scale the states by its amplitudes
+                # again, so that tolerances and steps keep their meaning
+                pt, tau = _rescaled(sh, pt, tau, orbit)
+                ds /= max(grown, 1.0)  # the same step of the orbit in the new, larger scales
             if max_folds is not None and len(folds) >= max_folds:
                 status, message = "folds", f"stopped after {len(folds)} fold(s)"
                 break
@@ -755,6 +782,18 @@ def continue_periodic_orbits(
     finally:
         model.params[param] = saved
     return _branch(param, model.state_names, orbits, folds, bifurcations, len(sh.flow.neutral), status, message)
+
+
+def _rescaled(sh: _Shooting, pt: _Point, tau: np.ndarray, orbit: PeriodicOrbit) -> tuple[_Point, np.ndarray]:
+    """The point and tangent in new state scales, the amplitudes of ``orbit`` (the point's orbit)."""
+    D_old = sh.D.copy()
+    sh.D = _scales(orbit.amplitude, sh.keep)
+    U = sh.pack(orbit.state, orbit.period, orbit.param)
+    blocks = sh.n_x // sh.keep.size
+    factor = np.ones(U.size)
+    factor[: sh.n_x] = np.tile(D_old / sh.D, blocks)
+    t = tau * factor
+    return _Point(U, pt.G, pt.GU, pt.M, pt.iterations), t / np.linalg.norm(t)
 
 
 def _report(progress: bool, callback, orbit: PeriodicOrbit, param: str) -> None:

@@ -89,7 +89,9 @@ def response(model, name: str, options: dict) -> tuple[float | None, dict]:
     if name == "nonlinear_critical_speed":
         from railsim.critical import nonlinear_critical_speed
 
-        r = nonlinear_critical_speed(model, method="path", start=start, lowest=lowest, step=step, linear=False)
+        r = nonlinear_critical_speed(
+            model, method="path", start=start, lowest=lowest, step=step, linear=False, characterise_attractor=False
+        )
         return r.speed, {"notes": r.notes}
     if name == "unsteady_critical_speed":
         from railsim.unsteady import unsteady_critical_speed

@@ -94,10 +94,14 @@ def _local(study: dict, cases: list[dict], workers: int):
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stores what is finished and stops them (no worker tracebacks)."""
+    """Workers leave Ctrl-C to the parent, which stores what is finished and stops them (no worker tracebacks),
+    and run their ensembles on one thread each (the pool's processes already share the cores:
+    :func:`railsim.ensemble.default_threads`)."""
+    import os
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ.setdefault("RAILSIM_THREADS", "1")
 
 
 def _dask(study: dict, cases: list[dict], scheduler):
