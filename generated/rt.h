@@ -951,6 +951,7 @@ typedef struct {
     const rt_ens_io *io;
     int m;
     double *cmin, *cmax;   /* the cycle's running range (carry) */
+    double *lo, *hi;       /* the record's range */
 } rt_ens_rec;
 
 /* The section state of member m (-1: none). */
@@ -983,7 +984,7 @@ static void rt_ens_section(rt_ens_rec *R, double t, double h, const double *x0, 
     for (int j = 0; j < W->n_watch; ++j) R->cmin[j] = R->cmax[j] = x1[W->watch[j]];
 }
 
-/* Status of a state against the guards: RT_ENS_OK, _DIVERGED or _FLANGE. */
+/* Status of a state against the guards: RT_ENS_OK, _DIVERGED or _FLANGE (the first n states checked finite). */
 static int rt_ens_guard(const rt_ens_watch *W, const double *x, int n)
 {
     for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return RT_ENS_DIVERGED;
@@ -1021,7 +1022,7 @@ static void rt_ens_strobe(const rt_ens_watch *W, const rt_ens_io *io, int m, lon
 static void rt_ens_note(rt_ens_rec *R, const double *x)
 {
     const rt_ens_watch *W = R->W;
-    double *lo = R->io->rec_min + (long)R->m*W->n_watch, *hi = R->io->rec_max + (long)R->m*W->n_watch;
+    double *lo = R->lo, *hi = R->hi;
     for (int j = 0; j < W->n_watch; ++j) {
         const double v = x[W->watch[j]];
         if (v < lo[j]) lo[j] = v;
@@ -1035,7 +1036,7 @@ static void rt_ens_note(rt_ens_rec *R, const double *x)
 static void rt_ens_start_record(rt_ens_rec *R, const double *x)
 {
     const rt_ens_watch *W = R->W;
-    double *lo = R->io->rec_min + (long)R->m*W->n_watch, *hi = R->io->rec_max + (long)R->m*W->n_watch;
+    double *lo = R->lo, *hi = R->hi;
     for (int j = 0; j < W->n_watch; ++j) lo[j] = hi[j] = R->cmin[j] = R->cmax[j] = x[W->watch[j]];
 }
 
@@ -1054,7 +1055,7 @@ typedef struct {
 /* Scratch doubles per thread. */
 static long rt_ens_scratch(const rt_ens_io *io, const rt_ens_watch *W)
 {
-    return 16L*io->n + io->work_size + W->n_outputs + 16;
+    return 16L*io->n + io->work_size + W->n_outputs + 16 + RT_ENS_CARRY(io->n, W->n_watch) + 2L*W->n_watch;
 }
 
 /* One member, RK4: rt_rk4's arithmetic, with the watch. */
@@ -1065,14 +1066,22 @@ static void rt_ens_rk4_member(const rt_ens_job *J, int m, double *scratch)
     const int n = io->n;
     const double dt = J->dt;
     const double *p = io->p + (long)m*io->n_params;
-    double *x = io->x + (long)m*n;
-    double *carry = io->carry + (long)m*RT_ENS_CARRY(n, W->n_watch);
-    double *x_prev = carry + 2, *f_prev = carry + 2 + n;
-    rt_ens_rec R = { W, io, m, carry + 2 + 2*n, carry + 2 + 2*n + W->n_watch };
+    const long n_carry = RT_ENS_CARRY(n, W->n_watch);
     double *k1 = scratch, *k2 = scratch + n, *k3 = scratch + 2*n, *k4 = scratch + 3*n, *xt = scratch + 4*n;
     double *w = scratch + 5*n, *out = w + io->work_size;
+    /* the member's state, carry and record range are worked on in this thread's scratch and copied back at
+     * the end: the members' rows of the shared arrays are adjacent, and writing them every step from two
+     * threads would make their common cache lines travel between the cores */
+    double *x = out + W->n_outputs, *carry = x + n, *lo = carry + n_carry, *hi = lo + W->n_watch;
+    double *x_shared = io->x + (long)m*n, *carry_shared = io->carry + (long)m*n_carry;
+    double *lo_shared = io->rec_min + (long)m*W->n_watch, *hi_shared = io->rec_max + (long)m*W->n_watch;
+    double *x_prev = carry + 2, *f_prev = carry + 2 + n;
+    rt_ens_rec R = { W, io, m, carry + 2 + 2*n, carry + 2 + 2*n + W->n_watch, lo, hi };
     const double value = io->section_value ? io->section_value[m] : 0.0;
     if (io->status[m] != RT_ENS_OK) return;
+    for (int i = 0; i < n; ++i) x[i] = x_shared[i];
+    for (long i = 0; i < n_carry; ++i) carry[i] = carry_shared[i];
+    for (int j = 0; j < W->n_watch; ++j) { lo[j] = lo_shared[j]; hi[j] = hi_shared[j]; }
     long step = io->steps[m];
     const long last = step + J->nsteps;
     int status = rt_ens_guard(W, x, n);
@@ -1106,9 +1115,12 @@ static void rt_ens_rk4_member(const rt_ens_job *J, int m, double *scratch)
         }
         if (!finite) { status = RT_ENS_DIVERGED; break; }
         for (int i = 0; i < n; ++i) x[i] = xt[i];
-        status = rt_ens_guard(W, x, n);
+        status = rt_ens_guard(W, x, 0);   /* finite: checked above */
         rt_ens_strobe(W, io, m, step + 1, J->t0 + (step + 1)*dt, x);
     }
+    for (int i = 0; i < n; ++i) x_shared[i] = x[i];
+    for (long i = 0; i < n_carry; ++i) carry_shared[i] = carry[i];
+    for (int j = 0; j < W->n_watch; ++j) { lo_shared[j] = lo[j]; hi_shared[j] = hi[j]; }
     io->steps[m] = step;
     io->t[m] = J->t0 + step*dt;
     io->status[m] = status;
