@@ -583,11 +583,11 @@ def plot_bifurcation(
                     fontsize=9, color="0.3", wrap=True)
         ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{display_unit(si.get(dofs[0]))[1]}]", title=panel)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=7, loc="best")
     axes[0].plot([], [], "k-", label="stable")
     axes[0].plot([], [], "k--", label="unstable")
     axes[0].plot([], [], "ko", mfc="none", ms=3.5, label="simulation")
-    axes[0].legend(fontsize=7, loc="upper left")
+    axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title or "Hunting amplitudes versus speed")
     return _save(fig, plt, path)
 

@@ -61,3 +61,55 @@ def test_the_ensemble_has_members_of_both_step_sizes_and_an_attractor(s1002_stea
     assert r.attractor.frequency == pytest.approx(21.6, abs=0.3)  # the wheelset cycle near its fold
     assert r.attractor.size == pytest.approx(0.40e-3, rel=0.15)
     assert r.ensemble.critical_branch >= 0
+
+
+def test_the_command_and_the_demo_give_the_figures_of_railsim_stability(capsys, tmp_path):
+    """One answer everywhere: critical-speed prints the linear critical speed of `railsim stability` with its
+    contact-jump warning and smoothed figure, and the demo prints the nonlinear critical speed of the command."""
+    import json
+
+    from railsim.demo import critical_case
+    from tests.cli_helpers import run_main
+
+    rc, out, err = run_main(capsys, "stability", "--json")
+    assert rc == 0, err
+    stab = json.loads(out)
+    rc, out, err = run_main(capsys, "critical-speed", "--quiet", "--json")
+    assert rc == 0, err
+    crit = json.loads(out)
+    assert crit["aero"] == stab["aero"] == "steady"  # one default aerodynamic case
+    assert crit["linear_critical_speed_kmh"] == pytest.approx(stab["linear_critical_speed_kmh"], abs=1e-9)
+    assert crit["linear_critical_speed_smoothed_kmh"] == pytest.approx(
+        stab["linear_critical_speed_smoothed_kmh"], abs=1e-9
+    )
+    assert [w["wheelset"] for w in crit["linear_warnings"]] == [w["wheelset"] for w in stab["warnings"]] == [4]
+    rc, text, err = run_main(capsys, "critical-speed", "--quiet")
+    assert rc == 0 and "warning: wheelset 4 is linearised" in text and "smoothed over ±0.5 mm" in text
+    demo = critical_case("S1002/60E1", tmp_path)
+    assert demo["nonlinear_critical_speed_kmh"] == crit["nonlinear_critical_speed_kmh"]
+    assert any(line.startswith("nonlinear critical speed (path): 350.7 km/h") for line in demo["lines"])
+
+
+def test_the_bifurcation_type_says_where_the_hunting_is_born():
+    from types import SimpleNamespace as NS
+
+    from railsim.critical import bifurcation_type
+
+    def report(speed, smoothed=None, warnings=()):
+        return NS(critical=NS(speed=speed), smoothed=None if smoothed is None else NS(speed=smoothed),
+                  warnings=list(warnings))
+
+    tol = 0.25 / 3.6
+    kind, note = bifurcation_type(300 / 3.6, report(400 / 3.6), tol)
+    assert kind == "subcritical" and "100.0 km/h below" in note
+    kind, note = bifurcation_type(400.1 / 3.6, report(400 / 3.6), tol)
+    assert kind == "supercritical" and "born at the Hopf point" in note
+    # the worn wheel of the issue: hunting followed down to 1234.9 km/h, above the linear 1203.5
+    kind, note = bifurcation_type(1234.9 / 3.6, report(1203.5 / 3.6), tol)
+    assert kind == "supercritical" and "31.4 km/h above" in note
+    # on a contact jump the smoothed figure is the one compared with
+    kind, note = bifurcation_type(350.7 / 3.6, report(321.5 / 3.6, 411.5 / 3.6, ["jump"]), tol)
+    assert kind == "subcritical" and "smoothed table" in note
+    assert bifurcation_type(None, report(400 / 3.6), tol) == (None, "")
+    kind, _ = bifurcation_type(700 / 3.6, NS(critical=None, smoothed=None, warnings=[]), tol)
+    assert kind == "subcritical"  # stable over the whole range, yet hunting
