@@ -599,7 +599,7 @@ def hopf_branch(
     p = crit.point
     lam = p.eigenvalues[0]
     if not lam.imag > 0:
-        raise ContinuationErrorLike("the mode that loses stability is not oscillatory: no Hopf point")
+        raise HopfStartError("the mode that loses stability is not oscillatory: no Hopf point")
     # the eigenvector turned so that its largest displacement is real: its real part is the mode at its peak
     v = np.zeros(model.n_states, dtype=complex)
     for name, c in zip(p.states, p.vectors[:, 0]):
@@ -607,7 +607,7 @@ def hopf_branch(
     positions = [k for k, info in enumerate(model.state_info) if info["kind"] == "position" and not info.get("spin")]
     k = max(positions or range(model.n_states), key=lambda j: abs(v[j]))
     if not abs(v[k]) > 0:
-        raise ContinuationErrorLike("the critical eigenvector does not move the bodies")
+        raise HopfStartError("the critical eigenvector does not move the bodies")
     e = (v * np.conj(v[k]) / abs(v[k])).real
     other = crit.speed + 0.1 * crit.speed * (1.0 if v_stop < crit.speed else -1.0) if v_other is None else v_other
     lo, hi = sorted((other, v_stop))
@@ -632,14 +632,14 @@ def hopf_branch(
             except (ContinuationError, FlowError) as exc:
                 failures.append(f"{amplitude:g}: {exc}")
         else:
-            raise ContinuationErrorLike("no first orbit at the Hopf point from amplitudes " + "; ".join(failures))
+            raise HopfStartError("no first orbit at the Hopf point from amplitudes " + "; ".join(failures))
     finally:
         model.params["V"] = saved
     return _shooting_result(branch, state_roles(model))
 
 
-class ContinuationErrorLike(NumericalError):
-    """A Hopf branch cannot be started (no oscillatory critical mode)."""
+class HopfStartError(NumericalError):
+    """The orbits of a Hopf point cannot be started: no oscillatory critical mode, or no first orbit converges."""
 
 
 def _shooting_result(branch, roles: StateRoles) -> CriticalSpeedResult:
@@ -1088,17 +1088,20 @@ def _equilibrium_at(model, speed: float) -> np.ndarray:
 
 
 def _hunting_branches(model, ens) -> list[HuntingBranch]:
-    """The ensemble's distinct attractors at the start as branches, each with a member's state on it."""
+    """The ensemble's distinct attractors at the start as branches, each with a member's state on it (a member
+    whose motion is periodic where there is one: shooting and the ramp start from it)."""
+    from railsim.bifurcation import branch_name
+
     roles = state_roles(model)
+    start = next(lk for lk in ens.looks if lk.phase == "start")
+    seen = {i: (a, st) for i, a, st in zip(start.members, start.attractors, start.states)}
     out = []
-    for k, a in enumerate(ens.branches):
-        member = next(m for m in ens.members if m.branch == k)
-        state = next(st for lk in ens.looks if lk.phase == "start"
-                     for i, st in zip(lk.members, lk.states) if i == member.ident)
-        sample = CycleSample(ens.start_speed, dict(a.amplitudes), a.frequency, True, state, roles=roles)
-        kind = "bogie hunting" if a.frequency < 8.0 else "wheelset cycle"
-        name = f"{kind} {a.frequency:.2f} Hz, {1e3 * a.size:.2f} mm ({a.kind})"
-        out.append(HuntingBranch(name, member.origin, sample))
+    for k in range(len(ens.branches)):
+        on = [m for m in ens.members if m.branch == k and m.ident in seen]
+        member = next((m for m in on if seen[m.ident][0].motion == "periodic"), on[0])
+        b, state = seen[member.ident]
+        sample = CycleSample(ens.start_speed, dict(b.amplitudes), b.frequency, True, state, roles=roles)
+        out.append(HuntingBranch(f"{branch_name(model, b, ens.start_speed)} ({b.kind})", member.origin, sample))
     return out
 
 

@@ -818,11 +818,6 @@ def _result(ens: _Ensemble, looks: list[Look], branches: list[Attractor], start:
     )
 
 
-def with_settings(settings: EnsembleSettings | None, **changes) -> EnsembleSettings:
-    """``settings`` (default :class:`EnsembleSettings`) with ``changes``."""
-    return replace(settings or EnsembleSettings(), **changes)
-
-
 def characterise(
     model,
     member: Member,
