@@ -14,6 +14,8 @@ information, the exact Jacobian against finite differences.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from baselines import fd_jacobian, max_rel_diff
 from harness import N_STATES, Check, Row, Settings, best_time, log, start_state, us
@@ -28,7 +30,7 @@ def bench_calls(model, lam, settings: Settings, rows: list[Row], checks: list[Ch
         Best time of one compiled and of one lambdified RHS call [s].
     """
     x = start_state()
-    p = model.core.p
+    p = model.p
     f = model.rhs(0.0, x)
     f_ref = lam.rhs(0.0, x, p)
     scale = float(np.max(np.abs(f_ref)))
@@ -53,16 +55,17 @@ def bench_calls(model, lam, settings: Settings, rows: list[Row], checks: list[Ch
         "lam": lam,
         "x": x,
         "p": p,
+        "rhs": functools.partial(model.core.rhs, p=p),
         "fd_jacobian": fd_jacobian,
         "n": N_STATES,
     }
     log("timing np.empty, RHS (compiled, wrapper, lambdify), Jacobian (exact, FD)")
     t_empty = best_time("np.empty(n)", ns, settings)
-    t_core = best_time("core.rhs(0.0, x)", ns, settings)
+    t_core = best_time("core.rhs(0.0, x, p=p)", ns, settings)
     t_wrap = best_time("model.rhs(0.0, x)", ns, settings)
     t_lam = best_time("lam.rhs(0.0, x, p)", ns, settings)
-    t_jac = best_time("core.jacobian(0.0, x)", ns, settings)
-    t_fd = best_time("fd_jacobian(core.rhs, 0.0, x)", ns, settings)
+    t_jac = best_time("core.jacobian(0.0, x, p=p)", ns, settings)
+    t_fd = best_time("fd_jacobian(rhs, 0.0, x)", ns, settings)
 
     rows.append(
         Row("Python call overhead: np.empty(62)", us(t_empty.best), "µs", note=f"context only; {t_empty.describe()}")
@@ -109,8 +112,8 @@ def bench_calls(model, lam, settings: Settings, rows: list[Row], checks: list[Ch
         )
     )
 
-    jac = model.core.jacobian(0.0, x)
-    jac_fd = fd_jacobian(model.core.rhs, 0.0, x)
+    jac = model.core.jacobian(0.0, x, p=model.p)
+    jac_fd = fd_jacobian(model.rhs, 0.0, x)
     checks.append(
         Check(
             "Jacobian: exact vs central FD (normwise rel diff)",

@@ -52,14 +52,8 @@ def bench_ensemble(settings: Settings, rows: list[Row], checks: list[Check]) -> 
     threads = default_threads(MEMBERS)
 
     def sequential():
-        saved = model.params["V"]
-        out = []
-        try:
-            for k, v in enumerate(speeds):
-                model.params["V"] = v
-                out.append(model.core.rk4(0.0, X0[k], 1e-4, steps, steps)[1][-1])
-        finally:
-            model.params["V"] = saved
+        out = [model.core.rk4(0.0, X0[k], 1e-4, steps, steps, model.vector({"V": v}))[1][-1]
+               for k, v in enumerate(speeds)]
         return np.array(out)
 
     t_seq, ref = timed(sequential, repeats)

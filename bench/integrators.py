@@ -11,6 +11,8 @@ Figures (value | baseline):
 
 from __future__ import annotations
 
+import functools
+
 from baselines import max_rel_diff, python_rk4
 from harness import Check, Row, Settings, best_time, log, start_state, timed, us
 
@@ -25,11 +27,12 @@ def bench_rk4(model, rhs_call: float, settings: Settings, rows: list[Row], check
     into RHS work and call overhead in the notes.
     """
     x0 = start_state()
-    core = model.core
+    core, p = model.core, model.p
+    rhs = functools.partial(core.rhs, p=p)  # the compiled RHS at the model's parameters, rhs(t, x)
     n_c, n_py = settings.rk4_steps_c, settings.rk4_steps_py
 
-    _, xs, taken = core.rk4(0.0, x0, DT, n_py, n_py)
-    x_py = python_rk4(core.rhs, 0.0, x0, DT, n_py)
+    _, xs, taken = core.rk4(0.0, x0, DT, n_py, n_py, p=p)
+    x_py = python_rk4(rhs, 0.0, x0, DT, n_py)
     if taken != n_py:
         raise RuntimeError(f"C RK4 stopped after {taken} of {n_py} steps (non-finite state)")
     elem, norm = max_rel_diff(xs[-1], x_py)
@@ -44,9 +47,9 @@ def bench_rk4(model, rhs_call: float, settings: Settings, rows: list[Row], check
     )
 
     log(f"timing RK4: C loop ({n_c} steps/call), Python loop ({n_py} steps/call)")
-    ns = {"core": core, "x0": x0, "dt": DT, "n_c": n_c, "n_py": n_py, "python_rk4": python_rk4}
-    t_c = best_time("core.rk4(0.0, x0, dt, n_c, n_c)", ns, settings)
-    t_py = best_time("python_rk4(core.rhs, 0.0, x0, dt, n_py)", ns, settings)
+    ns = {"core": core, "p": p, "rhs": rhs, "x0": x0, "dt": DT, "n_c": n_c, "n_py": n_py, "python_rk4": python_rk4}
+    t_c = best_time("core.rk4(0.0, x0, dt, n_c, n_c, p=p)", ns, settings)
+    t_py = best_time("python_rk4(rhs, 0.0, x0, dt, n_py)", ns, settings)
     step_c, step_py = t_c.best / n_c, t_py.best / n_py
     speed = step_py / step_c
     rows.append(
@@ -100,7 +103,9 @@ def bench_dopri5(model, settings: Settings, rows: list[Row]) -> None:
     best = {}
     for label, events in (("plain", ()), ("event", ((k, 0.0, -1),))):
         best[label] = timed(
-            lambda events=events: model.core.dopri5(0.0, x0, t_end, rtol=1e-7, atol=1e-10, out_dt=1e-3, events=events),
+            lambda events=events: model.core.dopri5(
+                0.0, x0, t_end, rtol=1e-7, atol=1e-10, out_dt=1e-3, events=events, p=model.p
+            ),
             3,
         )
     plain, event = best["plain"], best["event"]

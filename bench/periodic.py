@@ -134,7 +134,6 @@ def bench_periodic(settings: Settings, rows: list[Row], checks: list[Check]) -> 
     t_shoot, shoot = timed(lambda: critical.shooting(model, cycle, V_CASE, 250 / 3.6, period=T))
     speeds = np.arange(550, 299, -25) / 3.6
     t_path, path = timed(lambda: critical.path_following(model, cycle, speeds))
-    model.params["V"] = V_CASE
     rows.append(
         Row(
             figure="Nonlinear critical speed by shooting (vehicle)",
@@ -167,13 +166,12 @@ def bench_periodic(settings: Settings, rows: list[Row], checks: list[Check]) -> 
     def independent():
         out = []
         for v in fig8:
-            model.params["V"] = v
-            x = critical.bogie_disturbance(model, equilibrium(model))
-            out.append(railsim.simulate(model, t_end=20.0, x0=x, dt=1e-4, output_dt=1e-2))
+            at_v = model.with_params(V=v)
+            x = critical.bogie_disturbance(at_v, equilibrium(at_v))
+            out.append(railsim.simulate(at_v, t_end=20.0, x0=x, dt=1e-4, output_dt=1e-2))
         return out
 
     t_indep, _ = timed(independent) if not quick else (None, None)
-    model.params["V"] = V_CASE
     rows.append(
         Row(
             figure="Fig. 8 by path following, 20 speeds (vehicle)",

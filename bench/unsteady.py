@@ -56,11 +56,11 @@ def bench_unsteady(settings: Settings, rows: list[Row], checks: list[Check]) -> 
     quick = settings.quick
     log("unsteady loads: Lyapunov exponents and the unsteady critical speed at 550 km/h")
     model = railsim.load_vehicle(aero="unsteady", V=V_CASE)
-    _, X, _ = model.core.rk4(0.0, initial_state(model), 1e-4, 50_000, 50_000)
+    _, X, _ = model.core.rk4(0.0, initial_state(model), 1e-4, 50_000, 50_000, p=model.p)
     x = X[-1].copy()
     span = 2.0 if quick else 5.0
     t0 = time.perf_counter()
-    model.core.rk4(0.0, x, 1e-4, round(span / 1e-4), round(span / 1e-4))
+    model.core.rk4(0.0, x, 1e-4, round(span / 1e-4), round(span / 1e-4), p=model.p)
     plain = span / (time.perf_counter() - t0)
 
     three = lyapunov_spectrum(model, x, t_end=span, dt=1e-4, k=3)

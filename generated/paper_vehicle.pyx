@@ -187,14 +187,22 @@ def _step_control(ctrl, double h0):
     return c
 
 
+def _scratch():
+    """The generated code's work array for one loop that runs without the GIL (its own: loops of two
+    threads over one model never share one)."""
+    return np.empty(max(MODEL_WORK_SIZE, 1))
+
+
 cdef class CompiledModel:
     """Right-hand side, Jacobian and the integrator loops of the runtime, with their runtime inputs.
 
     The integrators (RK4 and DOPRI5) run over any right-hand side of the
     runtime's signature: the model itself (``rk4``, ``dopri5``) or the model
     with its variational equations (``tangent_rk4``, ``tangent_dopri5``).
-    The parameter vector and the tables are owned by this object; the
-    arrays handed in are copied.
+    Every call takes its parameter vector ``p`` (the object holds no
+    parameter values); the tables are owned by this object and the arrays handed in are
+    copied.  The loops that release the GIL use their own work arrays, so
+    that two threads may run on one object at once.
     """
 
     cdef double[::1] _p
@@ -232,11 +240,6 @@ cdef class CompiledModel:
     @property
     def n_jacobian_nonzeros(self):
         return MODEL_JAC_NNZ
-
-    @property
-    def p(self):
-        """The runtime parameter vector (a view: writing into it takes effect)."""
-        return np.asarray(self._p)[:MODEL_N_PARAMS]
 
     def set_cubic_table(self, int slot, double y0, double dy, coef):
         """Install cubic table ``slot``: coef has shape (n_nodes - 1, n_channels, 4).
@@ -308,53 +311,77 @@ cdef class CompiledModel:
         """Raise RuntimeError when a runtime table has not been installed."""
         self._check_tables()
 
+    cdef const double[::1] _params(self, p):
+        """The parameter vector of one call: ``p``, MODEL_N_PARAMS numbers (None only for a model without
+        parameters: this object holds no parameter values)."""
+        if MODEL_N_PARAMS == 0:
+            return self._p
+        if p is None:
+            raise TypeError(f"pass the parameter vector p ({MODEL_N_PARAMS} numbers, e.g. model.p): "
+                            "the compiled object holds no parameter values")
+        v = np.ascontiguousarray(p, dtype=np.float64).ravel()
+        if v.shape[0] != MODEL_N_PARAMS:
+            raise ValueError(f"p must have {MODEL_N_PARAMS} entries, got {v.shape[0]}")
+        return v
+
     # -- the model's functions ---------------------------------------------
-    def rhs(self, double t, const double[::1] x):
+    def rhs(self, double t, const double[::1] x, p=None):
         """dx/dt at (t, x) as a new array."""
         if x.shape[0] != MODEL_N_STATES:
             raise ValueError(f"x must have {MODEL_N_STATES} entries, got {x.shape[0]}")
+        self._check_tables()
         out = np.empty(MODEL_N_STATES)
         cdef double[::1] o = out
-        model_rhs(t, &x[0], &self._p[0], &self._ctx, self._w, &o[0])
+        cdef const double[::1] pv = self._params(p)
+        model_rhs(t, &x[0], &pv[0], &self._ctx, self._w, &o[0])
         return out
 
-    def rhs_into(self, double t, const double[::1] x, double[::1] out):
+    def rhs_into(self, double t, const double[::1] x, double[::1] out, p=None):
         """dx/dt at (t, x) written into ``out``."""
-        model_rhs(t, &x[0], &self._p[0], &self._ctx, self._w, &out[0])
+        if x.shape[0] != MODEL_N_STATES or out.shape[0] != MODEL_N_STATES:
+            raise ValueError(f"x and out must have {MODEL_N_STATES} entries")
+        self._check_tables()
+        cdef const double[::1] pv = self._params(p)
+        model_rhs(t, &x[0], &pv[0], &self._ctx, self._w, &out[0])
 
-    def jacobian(self, double t, const double[::1] x):
+    def jacobian(self, double t, const double[::1] x, p=None):
         """Dense Jacobian df/dx at (t, x), shape (n, n)."""
         if x.shape[0] != MODEL_N_STATES:
             raise ValueError(f"x must have {MODEL_N_STATES} entries, got {x.shape[0]}")
+        self._check_tables()
         out = np.empty((MODEL_N_STATES, MODEL_N_STATES))
         cdef double[:, ::1] o = out
-        model_jac(t, &x[0], &self._p[0], &self._ctx, self._w, &o[0, 0])
+        cdef const double[::1] pv = self._params(p)
+        model_jac(t, &x[0], &pv[0], &self._ctx, self._w, &o[0, 0])
         return out
 
-    def jacobian_values(self, double t, const double[::1] x):
+    def jacobian_values(self, double t, const double[::1] x, p=None):
         """The structurally non-zero Jacobian entries at (t, x) in CSC order (see ``jacobian_sparsity``)."""
         if x.shape[0] != MODEL_N_STATES:
             raise ValueError(f"x must have {MODEL_N_STATES} entries, got {x.shape[0]}")
+        self._check_tables()
         out = np.empty(max(MODEL_JAC_NNZ, 1))
         cdef double[::1] o = out
-        model_jac_values(t, &x[0], &self._p[0], &self._ctx, self._w, &o[0])
+        cdef const double[::1] pv = self._params(p)
+        model_jac_values(t, &x[0], &pv[0], &self._ctx, self._w, &o[0])
         return out[:MODEL_JAC_NNZ]
 
     @property
     def n_outputs(self):
         return MODEL_N_OUTPUTS
 
-    def outputs(self, double t, const double[::1] x):
+    def outputs(self, double t, const double[::1] x, p=None):
         """The output channels (``OUTPUT_NAMES``) at (t, x) as a new array."""
         if x.shape[0] != MODEL_N_STATES:
             raise ValueError(f"x must have {MODEL_N_STATES} entries, got {x.shape[0]}")
         self._check_tables()
         out = np.empty(max(MODEL_N_OUTPUTS, 1))
         cdef double[::1] o = out
-        model_outputs(t, &x[0], &self._p[0], &self._ctx, self._w, &o[0])
+        cdef const double[::1] pv = self._params(p)
+        model_outputs(t, &x[0], &pv[0], &self._ctx, self._w, &o[0])
         return out[:MODEL_N_OUTPUTS]
 
-    def outputs_many(self, const double[::1] t, const double[:, ::1] X):
+    def outputs_many(self, const double[::1] t, const double[:, ::1] X, p=None):
         """The output channels at every row of ``X`` (times ``t``), shape (rows, n_outputs), in one C loop."""
         if X.shape[1] != MODEL_N_STATES or X.shape[0] != t.shape[0]:
             raise ValueError(f"X must have shape ({t.shape[0]}, {MODEL_N_STATES}), "
@@ -363,14 +390,16 @@ cdef class CompiledModel:
         out = np.empty((t.shape[0], max(MODEL_N_OUTPUTS, 1)))
         cdef double[:, ::1] o = out
         cdef Py_ssize_t k
+        cdef const double[::1] pv = self._params(p)
+        cdef double[::1] sv = _scratch()
         with nogil:
             for k in range(t.shape[0]):
-                model_outputs(t[k], &X[k, 0], &self._p[0], &self._ctx, self._w, &o[k, 0])
+                model_outputs(t[k], &X[k, 0], &pv[0], &self._ctx, &sv[0], &o[k, 0])
         return out[:, :MODEL_N_OUTPUTS]
 
     # -- generic loops over (f, n) --------------------------------------------
-    cdef object _rk4_loop(self, rt_rhs_fn f, const rt_context *ctx, int n, double t0, double[::1] x,
-                          double dt, long nsteps, long every, bint store):
+    cdef object _rk4_loop(self, rt_rhs_fn f, const double *pp, const rt_context *ctx, int n, double t0,
+                          double[::1] x, double dt, long nsteps, long every, bint store):
         """rt_rk4 for n states of f from x (overwritten with the final state); rows only when ``store``."""
         cdef long rows = 1 + nsteps // every if store else 1
         t_out = np.empty(rows)
@@ -382,12 +411,13 @@ cdef class CompiledModel:
         cdef long n_out = 0
         cdef long taken
         cdef double *ot = &tv[0] if store else NULL
+        cdef double[::1] sv = _scratch()
         with nogil:
-            taken = rt_rk4(f, &self._p[0], ctx, n, t0, dt, nsteps, every, &x[0], ot, &xv[0, 0], &n_out,
-                           &wk[0], self._w)
+            taken = rt_rk4(f, pp, ctx, n, t0, dt, nsteps, every, &x[0], ot, &xv[0, 0], &n_out,
+                           &wk[0], &sv[0])
         return t_out[:n_out], x_out[:n_out], taken
 
-    cdef dict _dopri5_loop(self, rt_rhs_fn f, const rt_context *ctx, int n, int n_err, double t0,
+    cdef dict _dopri5_loop(self, rt_rhs_fn f, const double *pp, const rt_context *ctx, int n, int n_err, double t0,
                            double[::1] x, double t_end, double rtol, double atol, double out_dt,
                            list ev_list, bint terminal, long max_steps, double[::1] ctrl, double hmax,
                            long rows, long ev_rows, int ev_width):
@@ -416,18 +446,19 @@ cdef class CompiledModel:
         cdef int status, k_ev
         cdef int term = 1 if terminal else 0
         cdef double *ot = &tv[0] if rows > 0 else NULL
+        cdef double[::1] sv = _scratch()
         try:
             for k_ev in range(n_events):
                 evs[k_ev].index = int(ev_list[k_ev][0])
                 evs[k_ev].value = float(ev_list[k_ev][1])
                 evs[k_ev].direction = int(ev_list[k_ev][2])
             with nogil:
-                status = rt_dopri5(f, &self._p[0], ctx, n, n_err, t0, t_end, &x[0],
+                status = rt_dopri5(f, pp, ctx, n, n_err, t0, t_end, &x[0],
                                    rtol, atol, &ctrl[0], hmax, max_steps, out_dt,
                                    ot, &xv[0, 0], rows, &n_out,
                                    n_events, evs, term,
                                    &etv[0], &exv[0, 0], &ekv[0], ev_rows, &n_ev,
-                                   &wk[0], self._w, &n_steps, &n_rejected, &n_rhs)
+                                   &wk[0], &sv[0], &n_steps, &n_rejected, &n_rhs)
         finally:
             free(evs)
         cdef long kept = min(n_out, rows)
@@ -455,7 +486,7 @@ cdef class CompiledModel:
         return x
 
     # -- the model ---------------------------------------------------------
-    def rk4(self, double t0, x0, double dt, long nsteps, long every=1):
+    def rk4(self, double t0, x0, double dt, long nsteps, long every=1, p=None):
         """Fixed-step RK4 over ``nsteps`` steps in one C call.
 
         Returns (t, x, steps_taken): the output rows every ``every`` steps
@@ -468,11 +499,12 @@ cdef class CompiledModel:
             raise ValueError("nsteps must be >= 0")
         self._check_tables()
         cdef double[::1] x = self._state(x0, "x0")
-        return self._rk4_loop(model_rhs, &self._ctx, MODEL_N_STATES, t0, x, dt, nsteps, every, True)
+        cdef const double[::1] pv = self._params(p)
+        return self._rk4_loop(model_rhs, &pv[0], &self._ctx, MODEL_N_STATES, t0, x, dt, nsteps, every, True)
 
     def dopri5(self, double t0, x0, double t_end, double rtol=1e-8, double atol=1e-10, double out_dt=0.0,
                events=(), bint terminal=False, long max_steps=10_000_000, double h0=0.0, double hmax=0.0,
-               long max_out=-1, long max_events=100_000, ctrl=None):
+               long max_out=-1, long max_events=100_000, ctrl=None, p=None):
         """Adaptive Dormand-Prince 5(4) from t0 to t_end in one C call.
 
         Steps are accepted when the RMS of err_i / (atol + rtol max(|x_i|, |x_new_i|))
@@ -519,7 +551,9 @@ cdef class CompiledModel:
             rows = max_out
         else:
             rows = min(1_000_000, max_steps + 1)
-        return self._dopri5_loop(model_rhs, &self._ctx, MODEL_N_STATES, MODEL_N_STATES, t0, x, t_end, rtol, atol,
+        cdef const double[::1] pv = self._params(p)
+        return self._dopri5_loop(model_rhs, &pv[0], &self._ctx, MODEL_N_STATES, MODEL_N_STATES, t0, x, t_end,
+                                 rtol, atol,
                                  out_dt, ev_list, terminal, max_steps, _step_control(ctrl, h0), hmax,
                                  rows, max_events, MODEL_N_STATES)
 
@@ -702,7 +736,7 @@ cdef class CompiledModel:
         ctx.user = <void *> T
         return X, (jv, scratch)
 
-    def tangent_rk4(self, double t0, x0, Y0, double dt, long nsteps, int param=-1, double param_step=0.0):
+    def tangent_rk4(self, double t0, x0, Y0, double dt, long nsteps, int param=-1, double param_step=0.0, p=None):
         """RK4 of the state and k tangent vectors, dY/dt = J(t, x) Y, over ``nsteps`` steps of ``dt``.
 
         ``Y0`` has shape (n, k).  With ``param`` >= 0 the last column of Y is
@@ -718,14 +752,15 @@ cdef class CompiledModel:
         cdef rt_context ctx
         X, keep = self._tangent_setup(x0, Y0, param, param_step, &T, &ctx)
         cdef double[::1] Xv = X
-        _, _, taken = self._rk4_loop(rt_tangent_rhs, &ctx, X.shape[0], t0, Xv, dt, nsteps, 1, False)
+        cdef const double[::1] pv = self._params(p)
+        _, _, taken = self._rk4_loop(rt_tangent_rhs, &pv[0], &ctx, X.shape[0], t0, Xv, dt, nsteps, 1, False)
         return {"t": t0 + taken * dt, "x": X[:MODEL_N_STATES].copy(),
                  "Y": X[MODEL_N_STATES:].reshape(MODEL_N_STATES, T.k).copy(), "steps": int(taken)}
 
     def tangent_dopri5(self, double t0, x0, Y0, double t_end, double rtol=1e-8, double atol=1e-10,
                        int param=-1, double param_step=0.0, events=(), bint terminal=False,
                        long max_steps=10_000_000, double h0=0.0, double hmax=0.0, ctrl=None,
-                       long max_events=64):
+                       long max_events=64, p=None):
         """DOPRI5 of the state and k tangent vectors, dY/dt = J(t, x) Y, from t0 to t_end.
 
         Step control covers the model's states only (the tangent vectors
@@ -749,7 +784,8 @@ cdef class CompiledModel:
         X, keep = self._tangent_setup(x0, Y0, param, param_step, &T, &ctx)
         ev_list = _check_events(events, MODEL_N_STATES)
         cdef double[::1] Xv = X
-        r = self._dopri5_loop(rt_tangent_rhs, &ctx, X.shape[0], MODEL_N_STATES, t0, Xv, t_end, rtol, atol, 0.0,
+        cdef const double[::1] pv = self._params(p)
+        r = self._dopri5_loop(rt_tangent_rhs, &pv[0], &ctx, X.shape[0], MODEL_N_STATES, t0, Xv, t_end, rtol, atol, 0.0,
                               ev_list, terminal, max_steps, _step_control(ctrl, h0), hmax, 0,
                               max(max_events, 0), MODEL_N_STATES)
         del r["x"], r["rows_dropped"]

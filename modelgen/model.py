@@ -2,25 +2,30 @@
 
 In: a loaded extension module produced by :mod:`modelgen.build`.
 Out: :class:`CompiledODE` with ``state_names``, ``param_names``, ``params``
-(a mutable mapping whose assignments write straight into the runtime
-parameter vector, no rebuild), ``rhs(t, x)`` and ``jacobian(t, x)``.
+(the model's parameter values, read only), ``p`` (the same as a vector),
+``rhs(t, x, p=None)`` and ``jacobian(t, x, p=None)``.  Parameters are inputs,
+not state: every compiled function takes the parameter vector of its call,
+and ``with_params(...)`` is a new model value with other parameters (it
+shares the compiled code and its tables: no rebuild, no copy of them).
 """
 
 from __future__ import annotations
 
+import copy
 import json
-from collections.abc import Iterator, Mapping, MutableMapping
+from collections.abc import Iterator, Mapping
 from types import ModuleType
 
 import numpy as np
 
 
-class ParameterMap(MutableMapping[str, float]):
-    """Named view of a model's runtime parameter vector.
+class Parameters(Mapping[str, float]):
+    """The named, read-only parameter values of a model.
 
-    Assigning ``params["V"] = 150.0`` updates the vector used by the compiled
-    code at once.  Keys are fixed by the model: unknown names raise
-    ``KeyError`` naming the parameter, and parameters cannot be deleted.
+    ``params["V"]`` reads a value; there is no assignment: a model with other
+    parameters is ``model.with_params(V=...)``, and a call with other
+    parameters passes ``p=`` (see :meth:`CompiledODE.vector`).  Unknown names
+    raise ``KeyError`` naming the parameter.
     """
 
     def __init__(self, vector: np.ndarray, names: list[str], owner: str) -> None:
@@ -38,13 +43,10 @@ class ParameterMap(MutableMapping[str, float]):
         return float(self._vector[self._position(key)])
 
     def __setitem__(self, key: str, value: float) -> None:
-        v = float(value)
-        if not np.isfinite(v):
-            raise ValueError(f"parameter {key!r} of model {self._owner!r} must be finite, got {value!r}")
-        self._vector[self._position(key)] = v
-
-    def __delitem__(self, key: str) -> None:
-        raise TypeError("parameters of a compiled model cannot be deleted")
+        raise TypeError(
+            f"the parameters of model {self._owner!r} are inputs, not state: use model.with_params({key}=...) "
+            "for a model with another value, or pass p= to one call"
+        )
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._index)
@@ -54,7 +56,7 @@ class ParameterMap(MutableMapping[str, float]):
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={self[k]:.6g}" for k in self._index)
-        return f"ParameterMap({inner})"
+        return f"Parameters({inner})"
 
     def vector(self) -> np.ndarray:
         """A copy of the parameter vector in model order."""
@@ -79,9 +81,8 @@ class CompiledODE:
         self.fingerprint: str = extension.FINGERPRINT
         self.state_names: list[str] = list(extension.STATE_NAMES)
         self.param_names: list[str] = list(extension.PARAM_NAMES)
-        self.params = ParameterMap(self.core.p, self.param_names, self.name)
-        for k, v in (defaults or {}).items():
-            self.params[k] = v
+        self._param_index = {n: i for i, n in enumerate(self.param_names)}
+        self._set_vector(self._overridden(np.zeros(len(self.param_names)), defaults or {}))
         self._state_index = {n: i for i, n in enumerate(self.state_names)}
         #: Role of every state (name, kind, body, dof, unit, spin) from the derivation (see
         #: :func:`modelgen.generated.state_info`); a model without it (``build_ode``) has kind ``state``.
@@ -102,6 +103,49 @@ class CompiledODE:
                 for n, u, d in zip(self.output_names, self.output_units, self.output_descriptions)
             ]
 
+    # -- parameters: inputs, not state ------------------------------------------
+    def _set_vector(self, vector: np.ndarray) -> None:
+        v = np.array(vector, dtype=float)
+        v.setflags(write=False)
+        self.p = v
+        self.params = Parameters(v, self.param_names, self.name)
+
+    def _overridden(self, base: np.ndarray, overrides: Mapping[str, float]) -> np.ndarray:
+        """``base`` with ``overrides`` by name, each checked finite."""
+        v = np.array(base, dtype=float)
+        for key, value in overrides.items():
+            try:
+                k = self._param_index[key]
+            except KeyError:
+                raise KeyError(f"model {self.name!r} has no parameter {key!r}") from None
+            x = float(value)
+            if not np.isfinite(x):
+                raise ValueError(f"parameter {key!r} of model {self.name!r} must be finite, got {value!r}")
+            v[k] = x
+        return v
+
+    def vector(self, p=None) -> np.ndarray:
+        """The parameter vector of a call: this model's (``p`` None), its values with ``p``'s overrides (a
+        mapping by name), or ``p`` itself (a vector of ``len(param_names)`` numbers)."""
+        if p is None:
+            return self.p
+        if isinstance(p, Mapping):
+            return self._overridden(self.p, p)
+        v = np.asarray(p, dtype=float).ravel()
+        if v.shape != self.p.shape:
+            raise ValueError(f"p must have {self.p.size} entries (model {self.name!r}), got {v.size}")
+        return v
+
+    def with_params(self, params: Mapping[str, float] | None = None, **overrides: float):
+        """A new model value with these parameters changed (by name, SI units); this one is unchanged.
+
+        The new model shares the compiled code and its runtime tables (cheap:
+        no rebuild, no copy of the tables).
+        """
+        other = copy.copy(self)
+        other._set_vector(self._overridden(self.p, {**dict(params or {}), **overrides}))
+        return other
+
     @property
     def n_states(self) -> int:
         """Number of states."""
@@ -114,13 +158,13 @@ class CompiledODE:
         except KeyError:
             raise KeyError(f"model {self.name!r} has no state {name!r}") from None
 
-    def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Right-hand side dx/dt at time ``t`` [s] and state ``x``."""
-        return self.core.rhs(t, np.ascontiguousarray(x, dtype=float))
+    def rhs(self, t: float, x: np.ndarray, p=None) -> np.ndarray:
+        """Right-hand side dx/dt at time ``t`` [s] and state ``x`` (parameters ``p``: see :meth:`vector`)."""
+        return self.core.rhs(t, np.ascontiguousarray(x, dtype=float), self.vector(p))
 
-    def jacobian(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Dense Jacobian df/dx, shape (n, n)."""
-        return self.core.jacobian(t, np.ascontiguousarray(x, dtype=float))
+    def jacobian(self, t: float, x: np.ndarray, p=None) -> np.ndarray:
+        """Dense Jacobian df/dx, shape (n, n) (parameters ``p``: see :meth:`vector`)."""
+        return self.core.jacobian(t, np.ascontiguousarray(x, dtype=float), self.vector(p))
 
     def states_of_kind(self, *kinds: str) -> list[int]:
         """Indices of the states whose ``state_info`` kind is one of ``kinds`` (position, velocity, internal, state)."""
@@ -130,7 +174,7 @@ class CompiledODE:
         """The output channels at time ``t`` [s] and state ``x``, by name (SI units, see ``output_units``)."""
         if not self.output_names:
             return {}
-        y = self.core.outputs(t, np.ascontiguousarray(x, dtype=float))
+        y = self.core.outputs(t, np.ascontiguousarray(x, dtype=float), self.p)
         return dict(zip(self.output_names, map(float, y)))
 
     def outputs_many(self, t: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -139,7 +183,7 @@ class CompiledODE:
         X = np.ascontiguousarray(X, dtype=float)
         if not self.output_names:
             return np.zeros((t.size, 0))
-        return self.core.outputs_many(t, X)
+        return self.core.outputs_many(t, X, self.p)
 
     def jacobian_sparsity(self):
         """Structural sparsity of the Jacobian as a ``scipy.sparse.csc_matrix`` of ones."""

@@ -518,13 +518,6 @@ def attractor_of(
     if lyapunov and a.motion in ("quasi-periodic", "chaotic") and np.isfinite(a.frequency):
         from railsim.analysis.lyapunov import lyapunov_spectrum
 
-        saved = {k: model.params[k] for k in (params or {})}
-        try:
-            for k, v in (params or {}).items():
-                model.params[k] = v
-            ly = lyapunov_spectrum(model, x[0], t_end=record, dt=dt, k=1)
-        finally:
-            for k, v in saved.items():
-                model.params[k] = v
+        ly = lyapunov_spectrum(model.with_params(params or {}), x[0], t_end=record, dt=dt, k=1)
         a = resolve_with_lyapunov(a, float(ly.exponents[0]), 1.0 / a.frequency, record)
     return a

@@ -321,8 +321,8 @@ def bifurcation_diagram(
     Parameters
     ----------
     model : VehicleModel
-        The vehicle (its speed is each member's own parameter; the shooting
-        continuation varies and restores it).
+        The vehicle (unchanged: the speed is each member's own parameter and
+        the shooting continuation passes it with each call).
     speeds : sequence of float
         The grid [m/s].
     shooting_branch : bool

@@ -350,7 +350,7 @@ def _load(args) -> object:
     spec = getattr(args, "spec", None)
     model = load_vehicle(aero="none", contact=contact, track=track, **({"spec": spec} if spec else {}))
     if model.has_aero:
-        model.set_aero(aero)
+        model = model.with_aero(aero)
     elif given not in (None, "none"):
         raise UsageError(
             f"--aero {given}: the vehicle {model.name!r} has no aerodynamic loads (no parameters k_steady, "
@@ -361,8 +361,7 @@ def _load(args) -> object:
         if k not in model.params:
             raise UsageError(f"{source}: unknown parameter {k!r} (see `railsim info`)")
         check_parameter(k, v, model.parameter_info.get(k, {}).get("unit", ""))
-        model.params[k] = v
-    return model
+    return model.with_params({k: v for k, (v, _source) in sources.items()})
 
 
 #: Plausible ranges of the track and wheel options (mm, kN): from narrow gauge to broad gauge.
@@ -446,8 +445,7 @@ def cmd_simulate(args) -> int:
     if args.plot:
         check_output_dir("--plot", args.plot)
     check_disturbance(args.disturbance_mm)
-    model = _load(args)
-    model.params["V"] = args.speed / 3.6
+    model = _load(args).with_params(V=args.speed / 3.6)
     x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
     lead = leading_wheelset_lateral(model)  # y_w1 of the paper vehicle
     events = [poincare_section(model)] if args.method == "dopri5" else None

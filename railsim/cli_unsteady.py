@@ -224,8 +224,7 @@ def cmd_lyapunov(args) -> int:
             k = int(args.k)
         except ValueError:
             raise UsageError(f"--k must be a whole number or 'full', got {args.k!r}") from None
-    model = _load(args)
-    model.params["V"] = args.speed / 3.6
+    model = _load(args).with_params(V=args.speed / 3.6)
     if args.series is not None and args.series not in model.state_names:
         raise UsageError(f"--series {args.series!r}: not a state (see `railsim info`)")
     forcing = args.forcing_phase and bool(model.params["k_unsteady"])

@@ -288,7 +288,7 @@ def path_following(
     Parameters
     ----------
     model : VehicleModel
-        The vehicle; ``V`` is varied and restored.
+        The vehicle, not changed (each speed is a vehicle value of its own).
     x_cycle : array_like
         A state on (or attracted to) the cycle at ``speeds[0]``.
     speeds : sequence of float
@@ -317,48 +317,44 @@ def path_following(
     speeds = np.asarray(speeds, dtype=float)
     if speeds.size < 1 or np.any(np.diff(speeds) >= 0):
         raise ValueError("path_following: speeds must be a non-empty decreasing sequence")
-    saved = model.params["V"]
     lead = leading_wheelset_lateral(model)
     branch: list[CycleSample] = []
     x, ref = np.asarray(x_cycle, dtype=float), None
     hi = lo = None
     runs = 0
-    try:
-        for v in speeds:
-            model.params["V"] = v
-            s = settle(model, x, reference=ref, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period)
-            s = _confirmed(model, s, confirm, ref)
-            runs += 1
-            _log(
-                progress,
-                f"  path {3.6 * v:7.2f} km/h: {s.verdict:9s} {lead} {1e3 * s.amplitudes[lead]:6.2f} mm, "
-                f"{s.frequency:6.2f} Hz ({s.simulated:.0f} s)",
+    for v in speeds:
+        at = model.with_params(V=v)
+        s = settle(at, x, reference=ref, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period)
+        s = _confirmed(at, s, confirm, ref)
+        runs += 1
+        _log(
+            progress,
+            f"  path {3.6 * v:7.2f} km/h: {s.verdict:9s} {lead} {1e3 * s.amplitudes[lead]:6.2f} mm, "
+            f"{s.frequency:6.2f} Hz ({s.simulated:.0f} s)",
+        )
+        if s.verdict == "collapsed":
+            if not branch:
+                raise NoHuntingError(f"no hunting cycle at {3.6 * v:.1f} km/h to follow")
+            lo = v
+            break
+        branch.append(s)
+        hi, x, ref = v, s.state, s.size
+    if lo is not None and refine is not None:
+        x_hi, ref_hi = branch[-1].state, branch[-1].size
+        while hi - lo > refine:
+            v = 0.5 * (hi + lo)
+            at = model.with_params(V=v)
+            s = settle(
+                at, x_hi, reference=ref_hi, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period
             )
+            s = _confirmed(at, s, confirm, ref_hi)
+            runs += 1
+            _log(progress, f"  bisect {3.6 * v:7.2f} km/h: {s.verdict}")
             if s.verdict == "collapsed":
-                if not branch:
-                    raise NoHuntingError(f"no hunting cycle at {3.6 * v:.1f} km/h to follow")
                 lo = v
-                break
-            branch.append(s)
-            hi, x, ref = v, s.state, s.size
-        if lo is not None and refine is not None:
-            x_hi, ref_hi = branch[-1].state, branch[-1].size
-            while hi - lo > refine:
-                v = 0.5 * (hi + lo)
-                model.params["V"] = v
-                s = settle(
-                    model, x_hi, reference=ref_hi, window=window, t_max=t_max, dt=dt, forcing_period=forcing_period
-                )
-                s = _confirmed(model, s, confirm, ref_hi)
-                runs += 1
-                _log(progress, f"  bisect {3.6 * v:7.2f} km/h: {s.verdict}")
-                if s.verdict == "collapsed":
-                    lo = v
-                else:
-                    branch.append(s)
-                    hi, x_hi, ref_hi = v, s.state, s.size
-    finally:
-        model.params["V"] = saved
+            else:
+                branch.append(s)
+                hi, x_hi, ref_hi = v, s.state, s.size
     last = min(branch, key=lambda b: b.speed)
     speed = None if lo is None else 0.5 * (hi + lo)
     return CriticalSpeedResult(
@@ -395,35 +391,30 @@ def ramp_collapse(
     (speed, t, envelope)
         The collapse speed (NaN if none before ``v_end``) and the envelope history.
     """
-    saved = model.params["V"]
     cols = [model.state_index(n) for n in state_roles(model).lateral("wheelset")]
     steps = max(1, int(round(chunk / dt)))
     every = 10  # samples every 1 ms
     sample = every * dt
     ts, ys, vs = [], [], []
     t, v, stop_at = 0.0, v_start, None
-    try:
-        model.params["V"] = v_start
-        f0, x = _run_on(model, x_cycle, 2.0, dt)
-        period = 1.0 / f0 if np.isfinite(f0) and f0 > 0 else 0.5
-        w = max(2, int(round(period / sample)))
-        look = 2 * (max(int(round(max(1.0, 3 * period) / sample)), 1) // 2) + 1  # odd
-        while v > v_end and (stop_at is None or t < stop_at):
-            model.params["V"] = v
-            tc, Xc, taken = model.core.rk4(t, x, dt, steps, every)
-            if taken < steps:
-                raise NoHuntingError(f"the ramp became non-finite at {3.6 * v:.1f} km/h")
-            ts.append(tc[1:])
-            ys.append(Xc[1:, cols])
-            vs.append(np.full(tc.size - 1, v))
-            x, t = Xc[-1].copy(), float(tc[-1])
-            v = v_start - rate * t
-            if stop_at is None and len(ts) % int(round(1.0 / chunk)) == 0:
-                hit = _collapse(np.concatenate(ys), w, look)
-                if hit is not None:
-                    stop_at = t + 1.0
-    finally:
-        model.params["V"] = saved
+    f0, x = _run_on(model.with_params(V=v_start), x_cycle, 2.0, dt)
+    period = 1.0 / f0 if np.isfinite(f0) and f0 > 0 else 0.5
+    w = max(2, int(round(period / sample)))
+    look = 2 * (max(int(round(max(1.0, 3 * period) / sample)), 1) // 2) + 1  # odd
+    while v > v_end and (stop_at is None or t < stop_at):
+        # the speed of this chunk: piecewise constant (the parameter vector of the call)
+        tc, Xc, taken = model.core.rk4(t, x, dt, steps, every, model.vector({"V": v}))
+        if taken < steps:
+            raise NoHuntingError(f"the ramp became non-finite at {3.6 * v:.1f} km/h")
+        ts.append(tc[1:])
+        ys.append(Xc[1:, cols])
+        vs.append(np.full(tc.size - 1, v))
+        x, t = Xc[-1].copy(), float(tc[-1])
+        v = v_start - rate * t
+        if stop_at is None and len(ts) % int(round(1.0 / chunk)) == 0:
+            hit = _collapse(np.concatenate(ys), w, look)
+            if hit is not None:
+                stop_at = t + 1.0
     t_all, y_all, v_all = np.concatenate(ts), np.concatenate(ys), np.concatenate(vs)
     hit = _collapse(y_all, w, look)
     env = _envelope(y_all, w)
@@ -522,36 +513,31 @@ def shooting(
     """
     from railsim.analysis.periodic import ContinuationError, continue_periodic_orbits
 
-    saved = model.params["V"]
+    at = model.with_params(V=v_start)
     x = np.asarray(x_cycle, dtype=float)
-    try:
-        for attempt in range(settle_attempts + 1):
-            model.params["V"] = v_start
-            try:
-                branch = continue_periodic_orbits(
-                    model,
-                    "V",
-                    x,
-                    v_start,
-                    v_low,
-                    period=period or 1.0 / _run_on(model, x, 3.0, dt)[0],
-                    max_folds=max_folds,
-                    method="rk4",
-                    dt=dt,
-                    tol=tol,
-                    progress=progress,
-                    **options,
-                )
-                break
-            except ContinuationError as exc:
-                # the start is not yet close enough to the orbit (slow transients): settle longer
-                if attempt == settle_attempts:
-                    raise
-                _log(progress, f"  shooting did not converge from the start ({exc}); settling 10 s more")
-                model.params["V"] = v_start
-                x = _run_on(model, x, 10.0, dt)[1]
-    finally:
-        model.params["V"] = saved
+    for attempt in range(settle_attempts + 1):
+        try:
+            branch = continue_periodic_orbits(
+                at,
+                "V",
+                x,
+                v_start,
+                v_low,
+                period=period or 1.0 / _run_on(at, x, 3.0, dt)[0],
+                max_folds=max_folds,
+                method="rk4",
+                dt=dt,
+                tol=tol,
+                progress=progress,
+                **options,
+            )
+            break
+        except ContinuationError as exc:
+            # the start is not yet close enough to the orbit (slow transients): settle longer
+            if attempt == settle_attempts:
+                raise
+            _log(progress, f"  shooting did not converge from the start ({exc}); settling 10 s more")
+            x = _run_on(at, x, 10.0, dt)[1]
     return _shooting_result(branch, state_roles(model))
 
 
@@ -614,27 +600,23 @@ def hopf_branch(
     from railsim.analysis.flow import FlowError
     from railsim.analysis.periodic import ContinuationError
 
-    saved = model.params["V"]
+    at = model.with_params(V=crit.speed)
     failures = []
-    try:
-        for amplitude in amplitudes:
-            model.params["V"] = crit.speed
-            try:
-                branch = continue_periodic_orbits(
-                    model, "V", p.x_eq + (amplitude / abs(e[k])) * e, crit.speed, v_stop,
-                    period=2 * np.pi / lam.imag, method="rk4", dt=dt, tol=tol, segments=segments,
-                    amplitude_direction=e, max_points=max_points, progress=progress,
-                    # the arclength counts every state in units of its amplitude: a step of the whole range grows
-                    # the orbit by some 20 %, what it takes to get from the Hopf point to a fold in tens of orbits
-                    step=0.2 * abs(hi - lo), max_step=abs(hi - lo), min_step=1e-4 * abs(hi - lo), bounds=(lo, hi),
-                )
-                break
-            except (ContinuationError, FlowError) as exc:
-                failures.append(f"{amplitude:g}: {exc}")
-        else:
-            raise HopfStartError("no first orbit at the Hopf point from amplitudes " + "; ".join(failures))
-    finally:
-        model.params["V"] = saved
+    for amplitude in amplitudes:
+        try:
+            branch = continue_periodic_orbits(
+                at, "V", p.x_eq + (amplitude / abs(e[k])) * e, crit.speed, v_stop,
+                period=2 * np.pi / lam.imag, method="rk4", dt=dt, tol=tol, segments=segments,
+                amplitude_direction=e, max_points=max_points, progress=progress,
+                # the arclength counts every state in units of its amplitude: a step of the whole range grows
+                # the orbit by some 20 %, what it takes to get from the Hopf point to a fold in tens of orbits
+                step=0.2 * abs(hi - lo), max_step=abs(hi - lo), min_step=1e-4 * abs(hi - lo), bounds=(lo, hi),
+            )
+            break
+        except (ContinuationError, FlowError) as exc:
+            failures.append(f"{amplitude:g}: {exc}")
+    else:
+        raise HopfStartError("no first orbit at the Hopf point from amplitudes " + "; ".join(failures))
     return _shooting_result(branch, state_roles(model))
 
 
@@ -750,26 +732,22 @@ def hunting_branches(
     """
     from railsim.equilibrium import equilibrium
 
-    saved = model.params["V"]
     found: list[HuntingBranch] = []
-    try:
-        model.params["V"] = speed
-        x_eq = equilibrium(model)
-        for label, x0 in _disturbances(model, x_eq)[:first]:
-            try:
-                s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period, dt=dt)
-            except NoHuntingError as exc:
-                _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {exc}")
-                continue
-            if s.verdict != "persists" or s.size < min_amplitude or not np.isfinite(s.frequency):
-                _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: decays")
-                continue
-            same = [b for b in found if _same_cycle(b.cycle, s)]
-            _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {_branch_name(s)}" + (" (known)" if same else ""))
-            if not same:
-                found.append(HuntingBranch(_branch_name(s), label, s))
-    finally:
-        model.params["V"] = saved
+    model = model.with_params(V=speed)
+    x_eq = equilibrium(model)
+    for label, x0 in _disturbances(model, x_eq)[:first]:
+        try:
+            s = settle(model, x0, t_max=t_max, collapse=0.0, forcing_period=forcing_period, dt=dt)
+        except NoHuntingError as exc:
+            _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {exc}")
+            continue
+        if s.verdict != "persists" or s.size < min_amplitude or not np.isfinite(s.frequency):
+            _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: decays")
+            continue
+        same = [b for b in found if _same_cycle(b.cycle, s)]
+        _log(progress, f"  {3.6 * speed:.1f} km/h, {label}: {_branch_name(s)}" + (" (known)" if same else ""))
+        if not same:
+            found.append(HuntingBranch(_branch_name(s), label, s))
     return found
 
 
@@ -1076,15 +1054,10 @@ def flange_clearance(model) -> float | None:
 
 
 def _equilibrium_at(model, speed: float) -> np.ndarray:
-    """The equilibrium of ``model`` at ``speed`` [m/s] (the model's speed is set for the solve and restored)."""
+    """The equilibrium of ``model`` at ``speed`` [m/s]."""
     from railsim.equilibrium import equilibrium
 
-    saved = model.params["V"]
-    try:
-        model.params["V"] = speed
-        return equilibrium(model)
-    finally:
-        model.params["V"] = saved
+    return equilibrium(model.with_params(V=speed))
 
 
 def _hunting_branches(model, ens) -> list[HuntingBranch]:

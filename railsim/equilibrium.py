@@ -15,8 +15,6 @@ load is used.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-
 import numpy as np
 
 from railsim.errors import NumericalError
@@ -49,17 +47,9 @@ def residual_scale(model) -> np.ndarray:
     return np.array([g if info["kind"] == "velocity" else 1.0 for info in model.state_info])
 
 
-@contextmanager
 def mean_load(model):
-    """Switch the unsteady part of the aerodynamic loads off for the duration."""
-    saved = model.params["k_unsteady"] if "k_unsteady" in model.params else None
-    if saved is not None:
-        model.params["k_unsteady"] = 0.0
-    try:
-        yield
-    finally:
-        if saved is not None:
-            model.params["k_unsteady"] = saved
+    """The model under the mean aerodynamic load: the unsteady part switched off (a new model value)."""
+    return model.with_params(k_unsteady=0.0) if "k_unsteady" in model.params else model
 
 
 class _Residual:
@@ -117,38 +107,35 @@ def equilibrium(model, *, x_guess=None, t: float = 0.0, tol: float = 1e-11, max_
     EquilibriumError
         When no method reaches ``tol``.
     """
-    with mean_load(model):
-        for solve in (_newton, _powell):
-            try:
-                return solve(_Residual(model, x_guess, t), tol, max_iter)
-            except EquilibriumError:
-                pass
-        failures = ["neither Newton's nor Powell's method converged"]
-        if "k_steady" in model.params and model.params["k_steady"] != 0:
-            try:
-                return _load_continuation(model, t, tol, max_iter)
-            except EquilibriumError as exc:
-                failures.append(f"load continuation: {exc}")
+    model = mean_load(model)
+    for solve in (_newton, _powell):
         try:
-            return _settled(model, x_guess, t, tol, max_iter)
+            return solve(_Residual(model, x_guess, t), tol, max_iter)
+        except EquilibriumError:
+            pass
+    failures = ["neither Newton's nor Powell's method converged"]
+    if "k_steady" in model.params and model.params["k_steady"] != 0:
+        try:
+            return _load_continuation(model, t, tol, max_iter)
         except EquilibriumError as exc:
-            failures.append(f"settling: {exc}")
-        raise EquilibriumError("equilibrium: " + "; ".join(failures))
+            failures.append(f"load continuation: {exc}")
+    try:
+        return _settled(model, x_guess, t, tol, max_iter)
+    except EquilibriumError as exc:
+        failures.append(f"settling: {exc}")
+    raise EquilibriumError("equilibrium: " + "; ".join(failures))
 
 
 def _load_continuation(model, t: float, tol: float, max_iter: int) -> np.ndarray:
     """The steady aerodynamic loads applied in steps from zero, each solve from the last."""
     full = model.params["k_steady"]
     x = None
-    try:
-        for factor in np.linspace(0.0, 1.0, 9):
-            model.params["k_steady"] = factor * full
-            try:
-                x = _newton(_Residual(model, x, t), tol, max_iter)
-            except EquilibriumError:
-                x = _powell(_Residual(model, x, t), tol, max_iter)
-    finally:
-        model.params["k_steady"] = full
+    for factor in np.linspace(0.0, 1.0, 9):
+        partial = model.with_params(k_steady=factor * full)
+        try:
+            x = _newton(_Residual(partial, x, t), tol, max_iter)
+        except EquilibriumError:
+            x = _powell(_Residual(partial, x, t), tol, max_iter)
     return x
 
 
@@ -156,7 +143,7 @@ def _settled(model, x_guess, t: float, tol: float, max_iter: int, seconds: float
     """Let the motion die out (RK4 from the guess, a stable equilibrium attracts it), then Newton from there."""
     x = np.zeros(model.n_states) if x_guess is None else np.asarray(x_guess, dtype=float).copy()
     steps = int(round(seconds / 1e-4))
-    _, X, taken = model.core.rk4(t, x, 1e-4, steps, steps)
+    _, X, taken = model.core.rk4(t, x, 1e-4, steps, steps, model.p)
     if taken < steps or not np.all(np.isfinite(X[-1])):
         raise EquilibriumError("the motion from the guess did not stay finite")
     unknowns = _partition(model)[0]

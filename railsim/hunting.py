@@ -851,10 +851,5 @@ def characterise(
     if not lyapunov or a.motion not in ("quasi-periodic", "chaotic") or not np.isfinite(a.frequency):
         return a
     averaged = max(10.0, cycles / a.frequency)
-    saved = model.params["V"]
-    try:
-        model.params["V"] = speed
-        ly = lyapunov_spectrum(model, lk.states[0], t_end=averaged, dt=settings.dt, k=1)
-    finally:
-        model.params["V"] = saved
+    ly = lyapunov_spectrum(model.with_params(V=speed), lk.states[0], t_end=averaged, dt=settings.dt, k=1)
     return resolve_with_lyapunov(a, float(ly.exponents[0]), 1.0 / a.frequency, averaged)

@@ -164,7 +164,7 @@ def integrate(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     Parameters
     ----------
     model : CompiledODE
-        The compiled model, its parameters already set.
+        The compiled model with the parameters of the run (``model.p``).
     x0 : numpy.ndarray
         Initial state at ``options.t0`` (SI units), shape (n_states,),
         finite; the backend does not modify it.
@@ -208,7 +208,7 @@ def run_rk4(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     try:
         while done < nsteps_total:
             n = min(per_chunk, nsteps_total - done)
-            tc, Xc, taken = model.core.rk4(t0 + done * dt, x, dt, n, every)
+            tc, Xc, taken = model.core.rk4(t0 + done * dt, x, dt, n, every, model.p)
             ts.append(tc[1:])
             xs.append(Xc[1:])
             hit = _flange_check(model, Xc[1:], tc[1:], flange_limit)
@@ -276,6 +276,7 @@ def run_dopri5(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun
                 events=spec,
                 h0=0.0 if options.first_step is None else options.first_step,
                 ctrl=ctrl,
+                p=model.p,
             )
             ctrl = r["ctrl"]
             steps, rejected, calls = steps + r["steps"], rejected + r["rejected"], calls + r["rhs_calls"]
@@ -375,12 +376,12 @@ def run_scipy(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
             stop.terminal = True
     kw = {"first_step": options.first_step} if options.first_step else {}
     sol = solve_ivp(
-        lambda t, y: model.core.rhs(t, y),
+        lambda t, y: model.core.rhs(t, y, model.p),
         (t0, t_end),
         x0,
         method=name,
         t_eval=t_eval,
-        jac=lambda t, y: model.core.jacobian(t, y),
+        jac=lambda t, y: model.core.jacobian(t, y, model.p),
         rtol=options.rtol,
         atol=options.atol,
         events=stop,
@@ -457,8 +458,8 @@ def _blown_up(model, x: np.ndarray, limit: float) -> bool:
 def _step_doubling_gap(model, t_prev: float, x_prev: np.ndarray, dt: float, n: int) -> float:
     """Largest difference of the wheelset displacements after ``n`` RK4 steps and after ``2n`` half steps [m]."""
     cols = _wheelset_columns(model)
-    _, a, taken_a = model.core.rk4(t_prev, x_prev, dt, n, n)
-    _, b, taken_b = model.core.rk4(t_prev, x_prev, 0.5 * dt, 2 * n, 2 * n)
+    _, a, taken_a = model.core.rk4(t_prev, x_prev, dt, n, n, model.p)
+    _, b, taken_b = model.core.rk4(t_prev, x_prev, 0.5 * dt, 2 * n, 2 * n, model.p)
     if taken_a < n or taken_b < 2 * n:
         return float("inf")
     return float(np.max(np.abs(a[-1, cols] - b[-1, cols])))

@@ -253,19 +253,14 @@ def smoothed_table(table: ContactTable, half_width: float = SMOOTHING_HALF_WIDTH
 
 def smoothed_linear_critical_speed(model, half_width: float = SMOOTHING_HALF_WIDTH, **search):
     """:func:`railsim.stability.linear_critical_speed` of ``model`` on its contact table smoothed over
-    ±``half_width`` [m]; the model's own table is restored afterwards.
+    ±``half_width`` [m] (a new vehicle value with that table, N_0 kept as ``model`` has it).
 
     ``search`` goes to :func:`~railsim.stability.linear_critical_speed`
     (``v_min``, ``v_max``, ``v_limit``, ``tol``, ``n``; speeds in m/s).
     """
     from railsim.stability import linear_critical_speed
 
-    raw = model.contact_table
-    n0 = model.params["N_0"] if "N_0" in model.params else None
-    model.set_contact_table(smoothed_table(raw, half_width))
-    try:
-        return linear_critical_speed(model, **search)
-    finally:
-        model.set_contact_table(raw)
-        if n0 is not None:
-            model.params["N_0"] = n0  # set_contact_table sets N_0 to the table's load; keep an override
+    smoothed = model.with_contact(smoothed_table(model.contact_table, half_width))
+    if "N_0" in model.params:  # the table's load is N_0 unless the model overrides it: keep what it has
+        smoothed = smoothed.with_params(N_0=model.params["N_0"])
+    return linear_critical_speed(smoothed, **search)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -92,14 +93,16 @@ def simulate(
     progress: bool = False,
     chunk: float = 1.0,
     keep_partial_on_interrupt: bool = False,
-    **params: float,
+    params: Mapping[str, float] | None = None,
+    **overrides: float,
 ) -> SimulationResult:
     """Integrate ``model`` from ``t0`` to ``t_end``.
 
     Parameters
     ----------
     model : CompiledODE
-        The compiled model; parameters are read from ``model.params``.
+        The compiled model; its parameters (``model.params``) with the overrides ``params`` and
+        ``overrides`` are the run's.  ``model`` itself is never changed.
     t_end : float
         End time [s]; must exceed ``t0``.
     dt : float, optional
@@ -132,8 +135,10 @@ def simulate(
         of output intervals (at least one), so that the output grid stays
         t0 + k ``output_dt``, and the step-size control carries over from
         one chunk to the next.
-    **params : float
-        Parameter overrides applied to ``model.params`` before the run.
+    params : mapping of str to float, optional
+        Parameter overrides for this run by name (SI units), e.g. ``{"V": 500 / 3.6}``.
+    **overrides : float
+        The same as keywords (``V=500 / 3.6``); they win over ``params``.
 
     Returns
     -------
@@ -153,8 +158,8 @@ def simulate(
             f"rtol must lie in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}) and atol be positive, got rtol {rtol!r}, "
             f"atol {atol!r} (below 1e-13 the steps shrink to round-off and the run never ends)"
         )
-    for k, v in params.items():
-        model.params[k] = v
+    if params or overrides:
+        model = model.with_params({**dict(params or {}), **overrides})
     x = np.zeros(model.n_states) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x.shape != (model.n_states,):
         raise ValueError(f"x0 must have {model.n_states} entries, got shape {x.shape}")

@@ -175,9 +175,8 @@ class SimulationResult:
         ----------
         model : CompiledODE, optional
             The model to evaluate (default: the one that ran the simulation).
-            Its parameters are set to those of the run for the call and
-            restored afterwards; it must have the run's states and contact
-            table.
+            It is evaluated with the run's parameters (the model itself is
+            unchanged); it must have the run's states and contact table.
 
         Returns
         -------
@@ -199,15 +198,8 @@ class SimulationResult:
             raise ValueError(
                 f"the model's contact table ({table.description}) is not the run's ({self.attrs['contact']})"
             )
-        saved = {k: m.params[k] for k in self.params if k in m.params}
-        try:
-            for k, v in self.params.items():
-                if k in m.params:
-                    m.params[k] = v
-            self.y = m.outputs_many(self.t, self.x)
-        finally:
-            for k, v in saved.items():
-                m.params[k] = v
+        run = m.with_params({k: v for k, v in self.params.items() if k in m.params})
+        self.y = run.outputs_many(self.t, self.x)
         self.output_names = list(m.output_names)
         self.output_units = list(m.output_units)
         self.output_descriptions = list(m.output_descriptions)

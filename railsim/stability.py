@@ -152,7 +152,7 @@ class _Linearisation:
     """Eigen-analysis at parameter values, about a fixed state or the vehicle equilibrium.
 
     Along a sweep the equilibrium is warm-started from the previous value.
-    Sets ``model.params[param]``; callers restore it.
+    Each value is a model of its own (``model.with_params``); ``model`` is not changed.
     """
 
     def __init__(self, model, param: str, x_eq, equilibrium: bool | None) -> None:
@@ -162,12 +162,12 @@ class _Linearisation:
         self.guess = None
 
     def at(self, value: float) -> EigenPoint:
-        self.model.params[self.param] = value
+        model = self.model.with_params({self.param: value})
         if self.solve_eq:
-            x = self.guess = _vehicle_equilibrium(self.model, self.guess)
+            x = self.guess = _vehicle_equilibrium(model, self.guess)
         else:
-            x = np.zeros(self.model.n_states) if self.x_eq is None else self.x_eq
-        return eigen_analysis(self.model, x, value=value)
+            x = np.zeros(model.n_states) if self.x_eq is None else self.x_eq
+        return eigen_analysis(model, x, value=value)
 
 
 @dataclass
@@ -244,7 +244,7 @@ def eigen_sweep(
     Parameters
     ----------
     model : CompiledODE
-        Any compiled model; its parameter ``param`` is varied and restored.
+        Any compiled model, not changed (each value is a model of its own).
     param : str
         Parameter name (e.g. ``"V"`` in m/s).
     values : sequence of float
@@ -272,23 +272,19 @@ def eigen_sweep(
     from railsim.equilibrium import EquilibriumError
 
     lin = _Linearisation(model, param, x_eq, equilibrium)
-    saved = model.params[param]
     points: list[EigenPoint] = []
     note, stopped_at, reason = "", None, ""
-    try:
-        for v in values:
-            try:
-                points.append(lin.at(v))
-                if stop_at_crossing and len(points) >= 2 and _max_real(points[-2]) < 0 <= _max_real(points[-1]):
-                    break
-            except EquilibriumError as exc:
-                if not points:
-                    raise
-                stopped_at, reason = float(v), str(exc)
-                note = f"sweep stopped at {param} = {v:g}: {exc}"
+    for v in values:
+        try:
+            points.append(lin.at(v))
+            if stop_at_crossing and len(points) >= 2 and _max_real(points[-2]) < 0 <= _max_real(points[-1]):
                 break
-    finally:
-        model.params[param] = saved
+        except EquilibriumError as exc:
+            if not points:
+                raise
+            stopped_at, reason = float(v), str(exc)
+            note = f"sweep stopped at {param} = {v:g}: {exc}"
+            break
     values = values[: len(points)]
     n_modes = min(p.eigenvalues.size for p in points)
     tracks = np.zeros((len(points), n_modes), dtype=int)
@@ -409,40 +405,36 @@ def critical_value(
 
     top = hi if extend_to is None else max(hi, float(extend_to))
     lin = _Linearisation(model, param, x_eq, equilibrium)
-    saved = model.params[param]
     h = (hi - lo) / (n - 1)
-    try:
-        grid = list(np.linspace(lo, hi, n))
-        real: list[float] = []
-        done: list[float] = []
-        end = hi
-        while True:
-            for v in grid:
-                try:
-                    r = lin.at(v).eigenvalues.real.max()
-                except EquilibriumError as exc:
-                    if v <= hi or not done:
-                        raise
-                    raise NoCrossingError(
-                        param, lo, done[-1], max(real), limit=extend_to, lost_at=float(v), cause=str(exc)
-                    ) from None
-                real.append(r)
-                done.append(v)
-                if len(real) > 1 and real[-2] < 0 <= real[-1]:
-                    a, b = done[-2], done[-1]
-                    f = lambda p: lin.at(p).eigenvalues.real.max()  # noqa: E731
-                    return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
-                if real[0] >= 0:
-                    raise ValueError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
-            if end >= top:
-                break
-            new_end = min(2 * end - lo, top)
-            k = max(1, int(np.ceil((new_end - end) / h - 1e-9)))
-            grid = list(np.linspace(end, new_end, k + 1)[1:])
-            end = new_end
-        raise NoCrossingError(param, lo, end, max(real), limit=extend_to)
-    finally:
-        model.params[param] = saved
+    grid = list(np.linspace(lo, hi, n))
+    real: list[float] = []
+    done: list[float] = []
+    end = hi
+    while True:
+        for v in grid:
+            try:
+                r = lin.at(v).eigenvalues.real.max()
+            except EquilibriumError as exc:
+                if v <= hi or not done:
+                    raise
+                raise NoCrossingError(
+                    param, lo, done[-1], max(real), limit=extend_to, lost_at=float(v), cause=str(exc)
+                ) from None
+            real.append(r)
+            done.append(v)
+            if len(real) > 1 and real[-2] < 0 <= real[-1]:
+                a, b = done[-2], done[-1]
+                f = lambda p: lin.at(p).eigenvalues.real.max()  # noqa: E731
+                return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+            if real[0] >= 0:
+                raise ValueError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
+        if end >= top:
+            break
+        new_end = min(2 * end - lo, top)
+        k = max(1, int(np.ceil((new_end - end) / h - 1e-9)))
+        grid = list(np.linspace(end, new_end, k + 1)[1:])
+        end = new_end
+    raise NoCrossingError(param, lo, end, max(real), limit=extend_to)
 
 
 @dataclass
@@ -458,14 +450,9 @@ class CriticalSpeed:
 
 def critical_mode(model, speed: float, above: float) -> CriticalSpeed:
     """The mode that loses stability at ``speed`` [m/s]: analysed just above it (by ``above`` m/s)."""
-    saved = model.params["V"]
-    try:
-        model.params["V"] = speed
-        x_eq = _vehicle_equilibrium(model)
-        model.params["V"] = speed + above
-        p = eigen_analysis(model, _vehicle_equilibrium(model, x_eq), value=speed + above)
-    finally:
-        model.params["V"] = saved
+    x_eq = _vehicle_equilibrium(model.with_params(V=speed))
+    above_model = model.with_params(V=speed + above)
+    p = eigen_analysis(above_model, _vehicle_equilibrium(above_model, x_eq), value=speed + above)
     return CriticalSpeed(speed, float(p.frequencies[0]), label_mode(p, 0), p.mode_shape(0), p)
 
 
@@ -483,7 +470,7 @@ def linear_critical_speed(
     Parameters
     ----------
     model : VehicleModel
-        The vehicle; ``V`` is varied and restored.
+        The vehicle, not changed (each speed is a model of its own).
     v_min, v_max : float
         The first range scanned [m/s] (default 100 to 800 km/h, ``n`` points).
     v_limit : float, optional

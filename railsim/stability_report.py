@@ -271,8 +271,8 @@ def stability_report(
     Parameters
     ----------
     model : railsim.vehicle.VehicleModel
-        The vehicle with its contact table; ``V`` is varied and restored, and
-        so is the contact table.
+        The vehicle with its contact table, not changed (every speed, and the
+        smoothed table, is a vehicle value of its own).
     speeds : numpy.ndarray
         The speeds of the sweep [m/s], positive and increasing.
     smooth_half_width : float, optional

@@ -161,8 +161,8 @@ def unsteady_critical_speed(
     Parameters
     ----------
     model : VehicleModel
-        The vehicle with unsteady loads; ``V`` (and, for the steady
-        comparison, ``k_unsteady``) are varied and restored.
+        The vehicle with unsteady loads; the runs use copies of it at other
+        speeds ``V`` (and, for the steady comparison, ``k_unsteady = 0``).
     start : float
         Speed where the hunting state is established [m/s].
     lowest, step : float
@@ -184,7 +184,6 @@ def unsteady_critical_speed(
     """
     begin = time.perf_counter()
     P = forcing_period(model)
-    saved = model.params["V"]
     notes: list[str] = []
     _log(progress, f"unsteady loads (f_a = {1 / P:g} Hz): hunting state at {3.6 * start:.1f} km/h")
     # the bogie-wide disturbance reaches the large-amplitude hunting; the others only when it does not
@@ -221,31 +220,22 @@ def unsteady_critical_speed(
     )
     if path.speed is None:
         notes.append(f"the self-excited component persists down to {3.6 * lowest:.0f} km/h")
-    try:
-        if confirm and path.bracket is not None:
-            lo, hi = path.bracket
-            model.params["V"] = lo
-            result.below, _ = response_at(model, above.state, dt=dt)
-            model.params["V"] = hi
-            result.above, _ = response_at(model, above.state, dt=dt)
-            for end, cls, want in (("below", result.below, False), ("above", result.above, True)):
-                if cls.quasi_periodic != want:
-                    notes.append(f"the confirming run {end} the bracket is {cls.verdict} (ratio {cls.ratio:.3g})")
-            _log(progress, f"confirmed: {result.below.verdict} below, {result.above.verdict} above")
-    finally:
-        model.params["V"] = saved
+    if confirm and path.bracket is not None:
+        lo, hi = path.bracket
+        result.below, _ = response_at(model.with_params(V=lo), above.state, dt=dt)
+        result.above, _ = response_at(model.with_params(V=hi), above.state, dt=dt)
+        for end, cls, want in (("below", result.below, False), ("above", result.above, True)):
+            if cls.quasi_periodic != want:
+                notes.append(f"the confirming run {end} the bracket is {cls.verdict} (ratio {cls.ratio:.3g})")
+        _log(progress, f"confirmed: {result.below.verdict} below, {result.above.verdict} above")
     if steady:
-        k_unsteady = model.params["k_unsteady"]
-        try:
-            model.params["k_unsteady"] = 0.0
-            _log(progress, "steady loads alone: nonlinear critical speed")
-            st = nonlinear_critical_speed(
-                model, method="path", start=start, lowest=lowest, step=step, linear=False, characterise_attractor=False
-            )
-            result.steady_speed = st.speed
-            notes.extend(f"steady loads: {n}" for n in st.notes)
-        finally:
-            model.params["k_unsteady"] = k_unsteady
+        _log(progress, "steady loads alone: nonlinear critical speed")
+        st = nonlinear_critical_speed(
+            model.with_params(k_unsteady=0.0), method="path", start=start, lowest=lowest, step=step, linear=False,
+            characterise_attractor=False,
+        )
+        result.steady_speed = st.speed
+        notes.extend(f"steady loads: {n}" for n in st.notes)
     result.wall_s = time.perf_counter() - begin
     return result
 
@@ -298,7 +288,7 @@ def unsteady_bifurcation(
 ) -> UnsteadyBifurcation:
     """The response to the unsteady loads from the hunting state at the highest speed down through ``speeds``.
 
-    At each speed (decreasing; ``V`` is restored) the run continues from the
+    At each speed (decreasing) the run continues from the
     last state: ``settle`` seconds, then ``periods`` forcing periods that are
     classified (:func:`response_at`) and sampled stroboscopically.  Below the
     unsteady critical speed the self-excited amplitude is zero and the
@@ -316,23 +306,18 @@ def unsteady_bifurcation(
         notes.append(f"no self-excited component at {3.6 * speeds[0]:.0f} km/h from the standard disturbances")
         return UnsteadyBifurcation([], "", notes)
     branch = max(branches, key=lambda b: b.cycle.size)
-    saved = model.params["V"]
     points: list[UnsteadyPoint] = []
     x = branch.cycle.state
     lateral = lateral_displacements(model)
     cols = [model.state_index(n) for n in lateral]
-    try:
-        for v in speeds:
-            model.params["V"] = float(v)
-            cls, rec = response_at(model, x, settle=settle, periods=periods)
-            x = rec.x[-1].copy()
-            strobe = stroboscopic_samples(rec.t, rec.x[:, cols], P)
-            points.append(UnsteadyPoint(float(v), cls, strobe, x, lateral))
-            _log(
-                progress,
-                f"  {3.6 * v:7.2f} km/h: {cls.verdict:15s} self-excited y_w1 "
-                f"{1e3 * cls.self_excited[0]:6.3f} mm, f_u {cls.self_frequency:6.2f} Hz",
-            )
-    finally:
-        model.params["V"] = saved
+    for v in speeds:
+        cls, rec = response_at(model.with_params(V=float(v)), x, settle=settle, periods=periods)
+        x = rec.x[-1].copy()
+        strobe = stroboscopic_samples(rec.t, rec.x[:, cols], P)
+        points.append(UnsteadyPoint(float(v), cls, strobe, x, lateral))
+        _log(
+            progress,
+            f"  {3.6 * v:7.2f} km/h: {cls.verdict:15s} self-excited y_w1 "
+            f"{1e3 * cls.self_excited[0]:6.3f} mm, f_u {cls.self_frequency:6.2f} Hz",
+        )
     return UnsteadyBifurcation(points, branch.name, notes)

@@ -12,6 +12,7 @@ contact) are installed.
 
 from __future__ import annotations
 
+import copy
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -54,29 +55,41 @@ class VehicleModel(CompiledODE):
         defaults = {p["name"]: p["value"] for p in self.metadata["parameters"]}
         super().__init__(extension, defaults)
         self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
-        for t in self.metadata["tables"]:
-            if t["kind"] == "pwl":
-                self.core.set_pwl_table(t["slot"], np.array(t["x"]), np.array(t["y"]))
+        self._install_pwl()
         self.contact_table: ContactTable | None = None
         self.aero = "steady" if self.has_aero else "none"
 
-    # -- runtime inputs ---------------------------------------------------
-    def set_contact_table(self, table: ContactTable) -> None:
-        """Install a contact table (every wheelset uses it); N_0 follows the table."""
+    # -- runtime inputs: each a new model value -------------------------------
+    def _install_contact(self, table: ContactTable) -> None:
+        """Install a contact table into this model's compiled object (every wheelset uses it); N_0 follows it."""
         for t in self.metadata["tables"]:
             if t["kind"] == "contact":
                 self.core.set_cubic_table(t["slot"], float(table.y[0]), table.dy, table.cubic_coefficients())
         if "N_0" in self.params:
-            self.params["N_0"] = table.normal_load
+            self._set_vector(self._overridden(self.p, {"N_0": table.normal_load}))
         self.contact_table = table
+
+    def with_contact(self, table: ContactTable) -> VehicleModel:
+        """A new vehicle with another contact table (a new compiled object with its tables; this one unchanged);
+        N_0 follows the table's load."""
+        other = copy.copy(self)
+        other.core = self._ext.CompiledModel()
+        other._install_pwl()
+        other._install_contact(table)
+        return other
+
+    def _install_pwl(self) -> None:
+        for t in self.metadata["tables"]:
+            if t["kind"] == "pwl":
+                self.core.set_pwl_table(t["slot"], np.array(t["x"]), np.array(t["y"]))
 
     @property
     def has_aero(self) -> bool:
         """Whether the spec has the aerodynamic switches ``k_steady`` and ``k_unsteady`` (the paper's vehicle)."""
         return "k_steady" in self.params and "k_unsteady" in self.params
 
-    def set_aero(self, mode: str) -> None:
-        """Select the aerodynamic loads: ``none``, ``steady`` or ``unsteady``.
+    def with_aero(self, mode: str) -> VehicleModel:
+        """A new vehicle with the aerodynamic loads ``none``, ``steady`` or ``unsteady`` (this one unchanged).
 
         A vehicle whose spec has no aerodynamic loads (no ``k_steady`` and
         ``k_unsteady``) accepts ``none`` only.
@@ -88,9 +101,12 @@ class VehicleModel(CompiledODE):
                 raise ValueError(
                     f"model {self.name!r} has no aerodynamic loads (no parameters k_steady, k_unsteady): use aero none"
                 )
+            other = copy.copy(self)
         else:
-            self.params["k_steady"], self.params["k_unsteady"] = AERO_MODES[mode]
-        self.aero = mode
+            k_steady, k_unsteady = AERO_MODES[mode]
+            other = self.with_params(k_steady=k_steady, k_unsteady=k_unsteady)
+        other.aero = mode
+        return other
 
     def info(self) -> dict:
         """States, parameters with units and sources, tables, output channels and the model hash."""
@@ -239,10 +255,8 @@ def load_vehicle(
     else:
         source = SpecSource.read(spec)  # read once: the structure key and the runtime values come from it
         model = VehicleModel(vehicle_extension(source), runtime_values(source))
-    model.set_aero(aero)
-    for k, v in {**dict(params or {}), **overrides}.items():
-        model.params[k] = v
-    model.set_contact_table(resolve_contact(contact, model, track))
+    model = model.with_aero(aero).with_params({**dict(params or {}), **overrides})
+    model._install_contact(resolve_contact(contact, model, track))  # the new model's own, still being made
     return model
 
 

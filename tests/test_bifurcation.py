@@ -37,7 +37,7 @@ def hopf(build_cache):
 def test_single_and_multiple_shooting_follow_the_unstable_branch_to_the_fold(hopf, segments):
     mu0 = -0.01
     r = np.sqrt((1 - np.sqrt(1 + 4 * mu0)) / 2)
-    hopf.params["mu"] = mu0
+    hopf = hopf.with_params(mu=mu0)
     b = continue_periodic_orbits(hopf, "mu", [r, 0.0], mu0, -0.3, period=2 * np.pi / 0.2, rtol=1e-10,
                                  segments=segments, max_points=150)
     assert b.folds.size == 1 and b.folds[0] == pytest.approx(-0.25, abs=1e-4)
@@ -51,7 +51,7 @@ def test_single_and_multiple_shooting_follow_the_unstable_branch_to_the_fold(hop
 
 
 def test_the_branch_from_the_hopf_point_reaches_the_fold(hopf):
-    hopf.params["mu"] = 0.0
+    hopf = hopf.with_params(mu=0.0)
     b = continue_periodic_orbits(hopf, "mu", [1e-3, 0.0], 0.0, -0.3, period=2 * np.pi / 0.2,
                                  amplitude_direction=[1.0, 0.0], bounds=(-0.3, 0.05), max_points=200)
     assert abs(b.param[0]) < 1e-5  # the first orbit, 1e-3 from the equilibrium, lies at the Hopf point

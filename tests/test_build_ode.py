@@ -30,15 +30,18 @@ def test_lorenz_matches_an_independent_numpy_rhs(build_cache):
         x = rng.normal(scale=10.0, size=3)
         np.testing.assert_allclose(model.rhs(0.0, x), lorenz_numpy(x, **PARAMS), rtol=1e-14, atol=1e-12)
         np.testing.assert_allclose(model.jacobian(0.0, x), lorenz_jacobian(x, **PARAMS), rtol=1e-14)
-    model.params["rho"] = 99.0
     x = np.array([1.0, 2.0, 3.0])
-    np.testing.assert_allclose(model.rhs(0.0, x), lorenz_numpy(x, 10.0, 99.0, 8.0 / 3.0), rtol=1e-14)
+    np.testing.assert_allclose(model.with_params(rho=99.0).rhs(0.0, x), lorenz_numpy(x, 10.0, 99.0, 8.0 / 3.0),
+                               rtol=1e-14)
+    np.testing.assert_allclose(model.rhs(0.0, x, p={"rho": 99.0}), lorenz_numpy(x, 10.0, 99.0, 8.0 / 3.0),
+                               rtol=1e-14)
+    np.testing.assert_allclose(model.rhs(0.0, x), lorenz_numpy(x, **PARAMS), rtol=1e-14)  # unchanged
 
 
 def test_sympy_expressions_and_time_dependence(build_cache):
     t, q, v, w = sp.symbols("t q v w", real=True)
     model = modelgen.build_ode("forced", ["q", "v"], [v, -(w**2) * q + sp.cos(3 * t)], ["w"])
-    model.params["w"] = 2.0
+    model = model.with_params(w=2.0)
     np.testing.assert_allclose(model.rhs(0.5, np.array([0.1, 0.2])), [0.2, -0.4 + np.cos(1.5)], rtol=1e-15)
 
 
@@ -46,7 +49,7 @@ def test_rk4_loop_is_fourth_order_on_a_known_solution(build_cache):
     model = modelgen.build_ode("oscillator", ["q", "v"], ["v", "-w^2*q"], {"w": 2.0})
     errs = []
     for n in (100, 200):
-        t, x, taken = model.core.rk4(0.0, np.array([1.0, 0.0]), 1.0 / n, n, n)
+        t, x, taken = model.core.rk4(0.0, np.array([1.0, 0.0]), 1.0 / n, n, n, p=model.p)
         assert taken == n
         errs.append(abs(x[-1, 0] - np.cos(2.0)))
     assert 14 < errs[0] / errs[1] < 18  # 2^4 = 16

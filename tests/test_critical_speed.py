@@ -32,7 +32,6 @@ def model():
 @pytest.fixture(scope="module")
 def cycle(model):
     """A state on the front-bogie wheelset cycle at 550 km/h (3 mm on wheelset 1, 12 s)."""
-    model.params["V"] = V_START
     r = railsim.simulate(model, t_end=12.0, x0=initial_state(model), dt=1e-4, output_dt=1e-3)
     assert r.ok
     return r.x[-1].copy()
@@ -40,7 +39,6 @@ def cycle(model):
 
 @pytest.fixture(scope="module")
 def orbit(model, cycle):
-    model.params["V"] = V_START
     return find_periodic_orbit(model, cycle, period=1 / 20.85, method="rk4", dt=1e-4, tol=1e-7)
 
 
@@ -52,7 +50,7 @@ def folds(model, cycle):
         "shooting": critical.shooting(model, cycle, V_START, 250 / 3.6, period=1 / 20.85),
         "ramp": critical.ramp(model, cycle, V_START, v_end=250 / 3.6),
     }
-    model.params["V"] = V_START
+    assert model.params["V"] == V_START  # the methods leave the model as it was
     return out
 
 
@@ -87,7 +85,7 @@ def test_the_shooting_orbit_returns_to_itself_after_ten_periods(model, orbit):
     assert orbit.stable and abs(orbit.frequency - 20.85) < 0.1
     scale = np.maximum(orbit.amplitude, 1e-3 * orbit.amplitude.max())
     steps = int(np.ceil(orbit.period / 1e-4 - 1e-9))
-    _, X, taken = model.core.rk4(0.0, orbit.state, orbit.period / steps, 10 * steps, steps)
+    _, X, taken = model.core.rk4(0.0, orbit.state, orbit.period / steps, 10 * steps, steps, p=model.p)
     assert taken == 10 * steps
     keep = TangentFlow(model).keep
     drift = np.max(np.abs(X[1:, keep] - orbit.state[keep]) / scale[keep])
@@ -117,15 +115,13 @@ def test_path_following_and_shooting_agree_on_the_fold_and_the_ramp_within_two_p
 def test_below_the_fold_disturbances_decay_and_above_it_the_cycle_persists(model, cycle, folds):
     fold = folds["shooting"].speed
     x_above = folds["path"].branch[-1].state  # the lowest cycle of the path following
-    model.params["V"] = 0.97 * fold
-    x_eq = equilibrium(model)
-    for x0 in (critical.bogie_disturbance(model, x_eq), x_above):
-        s = critical.settle(model, x0, t_max=30.0)
+    below = model.with_params(V=0.97 * fold)
+    x_eq = equilibrium(below)
+    for x0 in (critical.bogie_disturbance(below, x_eq), x_above):
+        s = critical.settle(below, x0, t_max=30.0)
         assert s.size < 0.1 * folds["shooting"].amplitudes["y_w2"]
-    model.params["V"] = 1.03 * fold
-    s = critical.settle(model, x_above, t_max=30.0)
+    s = critical.settle(model.with_params(V=1.03 * fold), x_above, t_max=30.0)
     assert s.verdict == "persists" and s.size > 2e-4
-    model.params["V"] = V_START
 
 
 def test_strict_json_has_no_nan_or_infinity():

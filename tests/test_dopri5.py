@@ -31,14 +31,24 @@ def crossings(kind: str, t_end: float) -> np.ndarray:
     return t[(t > 0) & (t <= t_end)]
 
 
+class _AtParameters:
+    """``CompiledModel.dopri5`` of a model at its parameters (the compiled object holds none)."""
+
+    def __init__(self, model) -> None:
+        self.core, self.p = model.core, model.p
+
+    def dopri5(self, *args, **kwargs):
+        return self.core.dopri5(*args, p=self.p, **kwargs)
+
+
 @pytest.fixture(scope="module")
 def oscillator(build_cache):
-    return modelgen.build_ode("dp_oscillator", ["q", "v"], ["v", "-w^2*q"], {"w": W}).core
+    return _AtParameters(modelgen.build_ode("dp_oscillator", ["q", "v"], ["v", "-w^2*q"], {"w": W}))
 
 
 @pytest.fixture(scope="module")
 def decay(build_cache):
-    return modelgen.build_ode("dp_decay", ["x"], ["-a*x"], {"a": 1.5}).core
+    return _AtParameters(modelgen.build_ode("dp_decay", ["x"], ["-a*x"], {"a": 1.5}))
 
 
 @pytest.mark.parametrize("rtol", [1e-6, 1e-9, 1e-11])

@@ -49,6 +49,7 @@ def _vehicle_watch(model) -> Watch:
 
 def test_a_member_is_the_single_run_bit_for_bit_whatever_the_threads_and_chunks(vehicle_500):
     m = vehicle_500
+    saved = m.params["V"]
     x0 = initial_state(m, disturbance=3e-3)
     X0 = np.array([x0, x0, x0, x0])
     X0[1, 3] += 1e-3
@@ -60,16 +61,11 @@ def test_a_member_is_the_single_run_bit_for_bit_whatever_the_threads_and_chunks(
         integrate_ensemble(m, X0, t_end=0.3, params=params, watch=watch, record_from=0.1, threads=t, chunk=c)
         for t, c in ((1, 1.0), (2, 1.0), (2, 0.037))
     ]
-    saved = m.params["V"]
-    try:
-        for k, v in enumerate(speeds):
-            m.params["V"] = v
-            _, X, taken = m.core.rk4(0.0, X0[k], 1e-4, 3000, 3000)
-            assert taken == 3000
-            for r in runs:
-                assert np.array_equal(r.x[k], X[-1]), k  # bit for bit
-    finally:
-        m.params["V"] = saved
+    for k, v in enumerate(speeds):
+        _, X, taken = m.core.rk4(0.0, X0[k], 1e-4, 3000, 3000, m.vector({"V": v}))
+        assert taken == 3000
+        for r in runs:
+            assert np.array_equal(r.x[k], X[-1]), k  # bit for bit
     for r in runs[1:]:
         for k in range(4):
             assert np.array_equal(r.section_t[k], runs[0].section_t[k])
@@ -145,7 +141,7 @@ def test_dopri5_members_follow_the_single_run(oscillator):
     watch = Watch(watch=("x", "v"), section="x")
     r = integrate_ensemble(oscillator, [[1.0, 0.0], [0.2, 0.0]], t_end=10.0, method="dopri5", rtol=1e-10, atol=1e-12,
                            watch=watch, record_from=1.0)
-    one = oscillator.core.dopri5(0.0, [1.0, 0.0], 10.0, rtol=1e-10, atol=1e-12)
+    one = oscillator.core.dopri5(0.0, [1.0, 0.0], 10.0, rtol=1e-10, atol=1e-12, p=oscillator.p)
     np.testing.assert_allclose(r.x[0], one["x"][-1], atol=1e-8)
     np.testing.assert_allclose(r.x[0], [np.cos(20.0), -2 * np.sin(20.0)], atol=1e-8)
     expected = (np.pi / 2 + 2 * np.pi * np.arange(0, 4)) / 2.0

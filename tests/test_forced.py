@@ -58,14 +58,15 @@ def _forced_run(model, n_transient: int, n_keep: int, x0) -> tuple[np.ndarray, n
     """RK4 with N_PER_PERIOD steps per forcing period; the record after ``n_transient`` periods."""
     period = 2 * np.pi / model.params["W"]
     n = N_PER_PERIOD * (n_transient + n_keep)
-    t, X, taken = model.core.rk4(0.0, np.asarray(x0, dtype=float), period / N_PER_PERIOD, n, 1)
+    t, X, taken = model.core.rk4(0.0, np.asarray(x0, dtype=float), period / N_PER_PERIOD, n, 1, p=model.p)
     assert taken == n
     k0 = N_PER_PERIOD * n_transient
     return t[k0:], X[k0:], period
 
 
-def _vdp(model, A: float, W: float) -> None:
-    model.params.update(mu=1.0, nu=1.0, w0=1.0, F=A, W=W)
+def _vdp(model, A: float, W: float):
+    """The forced van der Pol oscillator with forcing amplitude ``A`` and frequency ``W``."""
+    return model.with_params(mu=1.0, nu=1.0, w0=1.0, F=A, W=W)
 
 
 def test_damped_linear_oscillator_is_forced_periodic_with_the_exact_amplitude(oscillator):
@@ -77,7 +78,7 @@ def test_damped_linear_oscillator_is_forced_periodic_with_the_exact_amplitude(os
     is still in the record and makes it look quasi-periodic (ratio ≈ 0.25).
     """
     zeta, w0, F, W = 0.05, 1.0, 1.0, 1.3
-    oscillator.params.update(mu=-2 * zeta * w0, nu=0.0, w0=w0, F=F, W=W)
+    oscillator = oscillator.with_params(mu=-2 * zeta * w0, nu=0.0, w0=w0, F=F, W=W)
     exact = F / np.sqrt((w0**2 - W**2) ** 2 + (2 * zeta * w0 * W) ** 2)
 
     t, X, P = _forced_run(oscillator, 70, 30, [0.0, 0.0])
@@ -108,14 +109,14 @@ def test_van_der_pol_away_from_lock_in_is_quasi_periodic(oscillator):
     samples never return within 1.4 after q ≤ 6 periods (no p:q locking) and
     go round the curve with angular gaps < 0.25 rad.
     """
-    _vdp(oscillator, A=0.0, W=1.0)
+    oscillator = _vdp(oscillator, A=0.0, W=1.0)
     dt = 0.01
-    t, X, _ = oscillator.core.rk4(0.0, np.array([2.0, 0.0]), dt, 30_000, 1)
+    t, X, _ = oscillator.core.rk4(0.0, np.array([2.0, 0.0]), dt, 30_000, 1, p=oscillator.p)
     f0 = crossing_frequency(t[10_000:], X[10_000:, 0])
     assert f0 == pytest.approx(1 / VDP_FREE_PERIOD, rel=1e-4)
 
     A, W = 0.2, 1.53
-    _vdp(oscillator, A=A, W=W)
+    oscillator = _vdp(oscillator, A=A, W=W)
     t, X, P = _forced_run(oscillator, 15, 60, [2.0, 0.0])
     r = classify_response(t, X[:, 0], P)
     assert r.verdict == "quasi-periodic" and r.quasi_periodic
@@ -145,7 +146,7 @@ def test_van_der_pol_inside_the_one_to_one_tongue_is_forced_periodic(oscillator)
     A = 0.1 ratio ≈ 0.97, a quasi-periodic drift past the tongue's edge.
     """
     W = 1.0
-    _vdp(oscillator, A=0.5, W=W)
+    oscillator = _vdp(oscillator, A=0.5, W=W)
     t, X, P = _forced_run(oscillator, 30, 40, [2.0, 0.0])
     r = classify_response(t, X, P)
     assert r.verdict == "forced-periodic"
@@ -155,7 +156,7 @@ def test_van_der_pol_inside_the_one_to_one_tongue_is_forced_periodic(oscillator)
     # entrained: the motion runs at the forcing frequency
     assert crossing_frequency(t, X[:, 0]) == pytest.approx(1 / P, rel=1e-6)
 
-    _vdp(oscillator, A=0.1, W=W)
+    oscillator = _vdp(oscillator, A=0.1, W=W)
     t, X, P = _forced_run(oscillator, 30, 40, [2.0, 0.0])
     weak = classify_response(t, X, P)
     assert weak.verdict == "quasi-periodic" and weak.ratio > 0.5

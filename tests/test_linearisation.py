@@ -83,14 +83,12 @@ def test_jump_warning_within_one_interval_only(steady):
     assert [w.wheelset for w in jump_warnings(table, steady, x)] == [1]
 
 
-def test_smoothed_linearisation_restores_the_table(steady):
+def test_smoothed_linearisation_leaves_the_vehicle_and_keeps_its_load(steady):
     raw = steady.contact_table
-    steady.params["N_0"] = raw.normal_load * 1.01  # an override survives the swap
-    try:
-        crit = smoothed_linear_critical_speed(steady, v_min=300 / 3.6, v_max=600 / 3.6, n=13)
-        assert steady.contact_table is raw and steady.params["N_0"] == pytest.approx(raw.normal_load * 1.01)
-    finally:
-        steady.params["N_0"] = raw.normal_load
+    loaded = steady.with_params(N_0=raw.normal_load * 1.01)  # an override survives the swap of table
+    crit = smoothed_linear_critical_speed(loaded, v_min=300 / 3.6, v_max=600 / 3.6, n=13)
+    assert loaded.contact_table is raw and loaded.params["N_0"] == pytest.approx(raw.normal_load * 1.01)
+    assert steady.params["N_0"] == raw.normal_load
     assert 3.6 * crit.speed > 380  # off the jump: far above the raw 321.5 km/h
 
 

@@ -96,7 +96,7 @@ def vehicle_cycle():
     """
     model = railsim.load_vehicle(aero="none", V=550 / 3.6)
     x0 = initial_state(model, disturbance=3e-3)
-    _, X, taken = model.core.rk4(0.0, x0, 1e-4, 120_000, 120_000)
+    _, X, taken = model.core.rk4(0.0, x0, 1e-4, 120_000, 120_000, p=model.p)
     assert taken == 120_000
     orbit = find_periodic_orbit(model, X[-1], period=0.048, method="rk4", dt=1e-4, tol=1e-7)
     return model, orbit

@@ -153,16 +153,17 @@ def test_rear_bump_stop_is_engaged_at_the_550_kmh_steady_equilibrium(steady550):
 def test_result_outputs_dataset_and_maxima():
     model = railsim.load_vehicle(aero="steady", V=550 / 3.6)
     r = simulate(model, t_end=0.3, x0=initial_state(model, disturbance=3e-3), output_dt=1e-3)
-    model.params["V"] = 100.0  # the outputs use the run's parameters, not the model's current ones
-    ds = r.outputs()
-    assert model.params["V"] == 100.0
+    faster = model.with_params(V=100.0)  # the outputs use the run's parameters, not the given model's
+    ds = r.outputs(faster)
+    assert faster.params["V"] == 100.0
+    np.testing.assert_array_equal(ds["Tx_L1"].values, r.outputs()["Tx_L1"].values)
     assert (
         ds["Q_L1"].dims == ("time",)
         and ds["Q_L1"].attrs["units"] == "N"
         and "wheel load" in ds["Q_L1"].attrs["long_name"]
     )
     k = model.state_index("y_w1")
-    direct = model.outputs_many(r.t, r.x)  # now at V = 100 m/s: creep forces differ
+    direct = faster.outputs_many(r.t, r.x)  # at V = 100 m/s the creep forces differ
     assert not np.allclose(direct[:, model.output_names.index("Tx_L1")], ds["Tx_L1"].values)
     maxima = r.max_outputs()
     assert maxima["YQ_L1"] == pytest.approx(np.abs(ds["YQ_L1"].values).max())

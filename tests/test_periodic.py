@@ -47,23 +47,24 @@ def test_tangent_integrators_give_the_exact_flow_derivative_and_parameter_sensit
     exact_M = np.array([[c, s / OMEGA], [-OMEGA * s, c]])
     exact_dp = np.array([-t * s, -s - OMEGA * t * c])
     Y0 = np.hstack([np.eye(2), np.zeros((2, 1))])
-    r = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], Y0, t, rtol=1e-11, atol=1e-13, param=0, param_step=1e-6)
+    p = oscillator.p
+    r = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], Y0, t, rtol=1e-11, atol=1e-13, param=0, param_step=1e-6, p=p)
     assert r["status"] == 0 and r["t"] == t
     np.testing.assert_allclose(r["Y"][:, :2], exact_M, atol=1e-9)
     np.testing.assert_allclose(r["Y"][:, 2], exact_dp, atol=1e-8)
-    rk = oscillator.core.tangent_rk4(0.0, [1.0, 0.0], Y0, t / 2000, 2000, param=0, param_step=1e-6)
+    rk = oscillator.core.tangent_rk4(0.0, [1.0, 0.0], Y0, t / 2000, 2000, param=0, param_step=1e-6, p=p)
     np.testing.assert_allclose(rk["Y"][:, :2], exact_M, atol=1e-10)
     np.testing.assert_allclose(rk["Y"][:, 2], exact_dp, atol=1e-8)
     # the state follows the same path as the plain integrator
-    plain = oscillator.core.dopri5(0.0, [1.0, 0.0], t, rtol=1e-11, atol=1e-13)
+    plain = oscillator.core.dopri5(0.0, [1.0, 0.0], t, rtol=1e-11, atol=1e-13, p=oscillator.p)
     np.testing.assert_allclose(r["x"], plain["x"][-1], atol=1e-12)
 
 
 def test_tangent_step_control_covers_the_state_only(oscillator):
     # huge tangent vectors would force tiny steps if they entered the error norm
-    small = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], np.eye(2), 3.0, rtol=1e-8)
-    large = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], 1e12 * np.eye(2), 3.0, rtol=1e-8)
-    plain = oscillator.core.dopri5(0.0, [1.0, 0.0], 3.0, rtol=1e-8)
+    small = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], np.eye(2), 3.0, rtol=1e-8, p=oscillator.p)
+    large = oscillator.core.tangent_dopri5(0.0, [1.0, 0.0], 1e12 * np.eye(2), 3.0, rtol=1e-8, p=oscillator.p)
+    plain = oscillator.core.dopri5(0.0, [1.0, 0.0], 3.0, rtol=1e-8, p=oscillator.p)
     assert small["steps"] == large["steps"] == plain["steps"]
     np.testing.assert_allclose(large["Y"], 1e12 * small["Y"], rtol=1e-12)
 
@@ -71,13 +72,13 @@ def test_tangent_step_control_covers_the_state_only(oscillator):
 def test_dopri5_resumes_with_its_step_control(oscillator):
     """Chunked runs that pass ctrl on follow the uninterrupted step sequence closely."""
     x0 = np.array([1.0, 0.0])
-    whole = oscillator.core.dopri5(0.0, x0, 10.0, rtol=1e-6, atol=1e-9)
+    whole = oscillator.core.dopri5(0.0, x0, 10.0, rtol=1e-6, atol=1e-9, p=oscillator.p)
     ctrl, x, t, calls = None, x0, 0.0, 0
     for t_next in np.arange(0.37, 10.0 + 1e-9, 0.37).tolist() + [10.0]:
         t_next = min(t_next, 10.0)
         if t_next <= t:
             continue
-        r = oscillator.core.dopri5(t, x, t_next, rtol=1e-6, atol=1e-9, ctrl=ctrl)
+        r = oscillator.core.dopri5(t, x, t_next, rtol=1e-6, atol=1e-9, ctrl=ctrl, p=oscillator.p)
         ctrl, x, t, calls = r["ctrl"], r["x"][-1], t_next, calls + r["rhs_calls"]
     # one extra first-stage call per chunk, a few shortened steps; no restart of the initial-step guess
     assert calls < 1.5 * whole["rhs_calls"]
@@ -85,7 +86,7 @@ def test_dopri5_resumes_with_its_step_control(oscillator):
 
 
 def test_shooting_finds_the_period_of_a_known_limit_cycle(hopf):
-    hopf.params["mu"] = 0.0  # stable cycle r = 1, period pi
+    assert hopf.params["mu"] == 0.0  # stable cycle r = 1, period pi
     orbit = find_periodic_orbit(hopf, [1.1, 0.05], period=3.0)
     assert abs(orbit.period - 2 * np.pi / OMEGA) < 1e-6
     assert np.hypot(*orbit.state) == pytest.approx(1.0, abs=1e-8)
@@ -99,9 +100,8 @@ def test_shooting_finds_the_period_of_a_known_limit_cycle(hopf):
 
 
 def test_continuation_turns_at_the_fold_of_cycles_with_the_known_multipliers(hopf):
-    hopf.params["mu"] = 0.0
     branch = continue_periodic_orbits(hopf, "mu", [1.0, 0.0], 0.0, -0.5)
-    assert hopf.params["mu"] == 0.0  # restored
+    assert hopf.params["mu"] == 0.0  # the model is unchanged
     assert branch.folds.size == 1
     assert abs(branch.folds[0] + 0.25) < 1e-4
     assert np.hypot(*branch.fold_orbits[0].state) == pytest.approx(np.sqrt(0.5), abs=1e-3)
@@ -125,10 +125,8 @@ def test_continuation_can_stop_at_the_first_fold(hopf):
 
 
 def test_an_equilibrium_is_not_a_periodic_orbit(hopf):
-    hopf.params["mu"] = -1.0
     with pytest.raises(ContinuationError):
-        find_periodic_orbit(hopf, [0.0, 0.0], period=1.0)
-    hopf.params["mu"] = 0.0
+        find_periodic_orbit(hopf.with_params(mu=-1.0), [0.0, 0.0], period=1.0)
 
 
 def test_neutral_states_are_left_out_of_the_periodicity(build_cache):

@@ -50,6 +50,47 @@ def test_same_run_twice_is_bitwise_identical():
     assert np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t)
 
 
+def test_parameters_of_a_run_are_arguments_and_the_model_is_unchanged():
+    model = railsim.load_vehicle(aero="steady", V=400 / 3.6)
+    x0 = initial_state(model)
+    a = simulate(model, t_end=0.2, x0=x0, params={"V": 450 / 3.6})
+    b = simulate(model, t_end=0.2, x0=x0, V=450 / 3.6)
+    c = simulate(model.with_params(V=450 / 3.6), t_end=0.2, x0=x0)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.x, c.x)
+    assert a.params["V"] == 450 / 3.6 and model.params["V"] == 400 / 3.6
+    assert not np.array_equal(a.x, simulate(model, t_end=0.2, x0=x0).x)  # the speed matters
+
+
+def test_one_model_serves_several_threads_at_once():
+    """Four runs at four speeds on one model object in four threads are the sequential runs bit for bit.
+
+    The runs' parameter sets are copies of the model that share one compiled
+    object: a speed kept in that object (as before parameters were passed)
+    would be the last thread's for all four.  Each C loop also has its own
+    work array, so runs that overlap without the GIL cannot disturb each other.
+    """
+    import threading
+
+    model = railsim.load_vehicle(aero="steady")
+    x0 = initial_state(model, disturbance=3e-3)
+    speeds = [300 / 3.6, 400 / 3.6, 500 / 3.6, 550 / 3.6]
+    alone = [simulate(model, t_end=0.5, x0=x0, V=v).x[-1] for v in speeds]
+    together: dict[int, np.ndarray] = {}
+    start = threading.Barrier(len(speeds))
+
+    def run(k: int) -> None:
+        start.wait()  # all four enter the C loop together
+        together[k] = simulate(model, t_end=0.5, x0=x0, V=speeds[k]).x[-1]
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(len(speeds))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(len(speeds)):
+        assert np.array_equal(together[k], alone[k]), speeds[k]
+
+
 def test_netcdf_round_trip(tmp_path):
     model = railsim.load_vehicle(aero="steady", V=300 / 3.6)
     r = simulate(model, t_end=0.2, x0=initial_state(model), output_dt=1e-3)
@@ -70,10 +111,9 @@ def test_equilibrium_is_static_and_leans_with_the_crosswind():
     spins = [model.state_index(f"beta_w{i}") for i in range(1, 5)]
     assert np.abs(np.delete(f, spins)).max() < 1e-9  # only the neutral spin angles drift
     assert x[model.state_index("y_c")] > 5e-3  # F_2 > 0 pushes the car body to +y
-    model.params["C_s2"] = -model.params["C_s2"]
-    assert equilibrium(model)[model.state_index("y_c")] < -5e-3
-    model.set_aero("none")
-    assert np.abs(equilibrium(model)[:27]).max() < 1e-9  # no load: the centred state
+    leeward = model.with_params(C_s2=-model.params["C_s2"])
+    assert equilibrium(leeward)[model.state_index("y_c")] < -5e-3
+    assert np.abs(equilibrium(model.with_aero("none"))[:27]).max() < 1e-9  # no load: the centred state
 
 
 def test_below_the_critical_speed_a_disturbance_decays():

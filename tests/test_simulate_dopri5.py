@@ -46,7 +46,7 @@ def restarted(model, x0, t_end: float, chunk: float, out_dt: float, rtol: float,
     while t < t_end:
         k += per
         t_next = k * out_dt if k < k_end else t_end
-        r = model.core.dopri5(t, x, t_next, rtol=rtol, atol=atol, out_dt=out_dt)
+        r = model.core.dopri5(t, x, t_next, rtol=rtol, atol=atol, out_dt=out_dt, p=model.p)
         t, x, calls = t_next, r["x"][-1].copy(), calls + r["rhs_calls"]
     return x, calls
 

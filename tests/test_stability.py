@@ -23,31 +23,39 @@ RAILSIM = str(Path(sys.executable).parent / "railsim")
 
 @pytest.fixture(scope="module")
 def wheelset(build_cache):
-    model = VehicleModel(vehicle_extension(SPECS / "single_wheelset.toml"))
-    return model
+    """The single wheelset on springs (no contact table: each test gives its own)."""
+    return VehicleModel(vehicle_extension(SPECS / "single_wheelset.toml"))
 
 
-def _wickens_setup(model, lam: float) -> float:
-    """Large, linear, equal creep coefficients without spin terms; returns Wickens' critical speed."""
+def test_a_model_without_its_contact_table_refuses_to_run(wheelset):
+    with pytest.raises(RuntimeError, match="has not been set"):
+        wheelset.rhs(0.0, np.zeros(6))
+    with pytest.raises(RuntimeError, match="has not been set"):
+        wheelset.jacobian(0.0, np.zeros(6))
+
+
+def _wickens_setup(model, lam: float):
+    """The wheelset with large, linear, equal creep coefficients without spin terms, and Wickens' critical speed."""
+    # creep 1e4 x stiffer, no saturation, no gyroscopics
+    model = model.with_params(E_mod=2.1e15, mu=1e6, I_wy=1e-3)
     p = model.params
-    p["E_mod"], p["mu"], p["I_wy"] = 2.1e15, 1e6, 1e-3  # creep 1e4 x stiffer, no saturation, no gyroscopics
     tab = conical_table(lam, r0=p["r_0"], a0=p["a_0"], normal_load=p["N_0"], poisson=p["nu"])
     for side in "LR":
         tab.channels[f"C11_{side}"][:] = tab.channels[f"C22_{side}"]  # Wickens: f11 = f22
         tab.channels[f"C23_{side}"][:] = 0.0
         tab.channels[f"C33_{side}"][:] = 0.0
-    model.set_contact_table(tab)
+    model = model.with_contact(tab)
     ky, kpsi, l0, r0 = 2 * p["K_y"], 2 * p["K_x"] * p["d_w"] ** 2, p["a_0"], p["r_0"]
-    return float(np.sqrt((r0 * l0 / lam) * (kpsi + l0**2 * ky) / (p["I_wz"] + p["M_w"] * l0**2)))
+    return model, float(np.sqrt((r0 * l0 / lam) * (kpsi + l0**2 * ky) / (p["I_wz"] + p["M_w"] * l0**2)))
 
 
 @pytest.mark.parametrize("lam", [0.01, 0.02])
 def test_wheelset_on_springs_hunts_at_wickens_speed(wheelset, lam):
-    v_wickens = _wickens_setup(wheelset, lam)
+    wheelset, v_wickens = _wickens_setup(wheelset, lam)
     v_c = critical_value(wheelset, "V", 0.5 * v_wickens, 2 * v_wickens, x_eq=np.zeros(6))
     assert v_c == pytest.approx(v_wickens, rel=0.01)
     # the mode that loses stability is the kinematic oscillation, omega = V sqrt(lambda/(r0 l0))
-    wheelset.params["V"] = v_c
+    wheelset = wheelset.with_params(V=v_c)
     p = eigen_analysis(wheelset, np.zeros(6))
     omega_k = v_c * np.sqrt(lam / (wheelset.params["r_0"] * wheelset.params["a_0"]))
     assert abs(p.eigenvalues[0].imag) == pytest.approx(omega_k, rel=0.05)
@@ -60,16 +68,15 @@ def test_free_wheelset_is_unstable_at_every_speed(build_cache):
     which the classical analysis leaves out, damps it slightly.)
     """
     model = VehicleModel(vehicle_extension(SPECS / "single_wheelset.toml"))
-    model.set_contact_table(
+    model = model.with_contact(
         conical_table(0.05, r0=model.params["r_0"], a0=model.params["a_0"], normal_load=model.params["N_0"])
-    )
-    model.params["K_x"] = 0.0
-    model.params["K_y"] = 0.0
+    ).with_params(K_x=0.0, K_y=0.0)
     sweep = eigen_sweep(model, "V", [10.0, 30.0, 50.0, 150.0, 400.0], x_eq=np.zeros(6))
     assert np.all(sweep.max_real() > 0)
 
 
 def test_spin_angle_is_excluded_as_structurally_neutral(wheelset):
+    wheelset, _ = _wickens_setup(wheelset, 0.02)
     p = eigen_analysis(wheelset, np.zeros(6))
     assert p.neutral == ["beta_w"] and "beta_w" not in p.states
     assert np.all(np.abs(p.eigenvalues) > 1e-6)
@@ -113,12 +120,10 @@ def vehicle_critical():
 
 def test_vehicle_mode_crosses_at_the_reported_critical_speed(vehicle_critical):
     model, crit = vehicle_critical
-    model.params["V"] = crit.speed
-    at = eigen_analysis(model, crit.point.x_eq)
+    at = eigen_analysis(model.with_params(V=crit.speed), crit.point.x_eq)
     assert at.eigenvalues.real.max() == pytest.approx(0.0, abs=1e-3)
     assert crit.point.eigenvalues.real.max() > 0  # just above it, the mode is unstable
-    model.params["V"] = crit.speed - 2.0 / 3.6
-    below = eigen_analysis(model, crit.point.x_eq)
+    below = eigen_analysis(model.with_params(V=crit.speed - 2.0 / 3.6), crit.point.x_eq)
     assert below.eigenvalues.real.max() < 0
     # the README's centred figure, 1143.5 km/h and 20.40 Hz (measured 1143.48 km/h, 20.400 Hz): Brent brackets the
     # crossing to 0.05 km/h, the README prints 0.1 km/h and 0.01 Hz; the front wheelset leads the mode
@@ -167,13 +172,11 @@ def test_steady_crosswind_shifts_the_equilibrium_and_lowers_the_critical_speed(v
 def test_parameter_changes_move_the_critical_speed_without_recompiling(vehicle_critical):
     model, base = vehicle_critical
     fingerprint = model.fingerprint
-    model.params["K_px"] = 0.5 * 1.068e7  # softer primary longitudinal stiffness (paper, Table 4)
-    try:
-        softer = linear_critical_speed(model, v_min=300 / 3.6, v_max=1500 / 3.6)
-    finally:
-        model.params["K_px"] = 1.068e7
+    softer_model = model.with_params(K_px=0.5 * 1.068e7)  # softer primary longitudinal stiffness (paper, Table 4)
+    softer = linear_critical_speed(softer_model, v_min=300 / 3.6, v_max=1500 / 3.6)
+    assert model.params["K_px"] == 1.068e7  # the model itself is unchanged
     assert abs(softer.speed - base.speed) > 5 / 3.6
-    assert model.fingerprint == fingerprint
+    assert softer_model.fingerprint == model.fingerprint == fingerprint
     r = subprocess.run(
         [RAILSIM, "stability", "--aero", "none", "--speeds", "300:1400:50", "--json", "--param", "K_px=5.34e6"],
         capture_output=True,

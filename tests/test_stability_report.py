@@ -130,7 +130,7 @@ def test_smoothing_on_request_and_its_failure_is_a_note(centred):
     assert note.startswith("on the table smoothed over ±0.3 mm: critical_value: already unstable")
 
 
-def test_the_vehicle_is_restored(steady):
+def test_the_vehicle_is_unchanged(steady):
     table, speed = steady.contact_table, steady.params["V"]
     stability_report(steady, np.array([300.0, 350.0]) / 3.6)  # warns, so linearises on the smoothed table too
     assert steady.contact_table is table and steady.params["V"] == speed

@@ -54,10 +54,8 @@ def test_bracket_is_periodic_below_and_quasi_periodic_above(critical):
     model = railsim.load_vehicle(aero="unsteady")
     lo, hi = (v / 3.6 for v in critical["bracket_kmh"])
     x = np.array(critical["state_above"])
-    model.params["V"] = hi
-    above, _ = response_at(model, x, settle=30.0, periods=30)
-    model.params["V"] = lo
-    below, rec = response_at(model, x, settle=30.0, periods=30)
+    above, _ = response_at(model.with_params(V=hi), x, settle=30.0, periods=30)
+    below, rec = response_at(model.with_params(V=lo), x, settle=30.0, periods=30)
     assert above.quasi_periodic
     wheelsets = slice(0, 4)
     assert np.max(above.self_excited[wheelsets]) > 1e-5  # > 10 µm: hunting, not rounding

@@ -26,16 +26,26 @@ def test_state_order_is_the_documented_one(vehicle):
     assert "V" in vehicle.param_names
 
 
-def test_params_mapping_updates_the_compiled_vector(vehicle):
+def test_other_parameters_are_a_new_model_or_a_call_argument(vehicle):
     x = np.zeros(62)
     x[vehicle.state_index("dy_c")] = 0.1
-    before = vehicle.rhs(0.0, x)[vehicle.state_index("dy_c")]
-    vehicle.params["C_sy"] = 2 * vehicle.params["C_sy"]
-    after = vehicle.rhs(0.0, x)[vehicle.state_index("dy_c")]
+    k = vehicle.state_index("dy_c")
+    before = vehicle.rhs(0.0, x)[k]
+    damper = 2 * vehicle.params["C_sy"]
+    after = vehicle.with_params(C_sy=damper).rhs(0.0, x)[k]
     # car-body lateral damping: 4 dampers of C_sy acting on 0.1 m/s
     assert after - before == pytest.approx(-4 * 58800.0 * 0.1 / 39600.0, rel=1e-9)
+    assert vehicle.rhs(0.0, x, p={"C_sy": damper})[k] == after  # one call with other parameters
+    assert vehicle.rhs(0.0, x)[k] == before  # the model itself is unchanged
+    assert vehicle.params["C_sy"] == 58800.0
+    with pytest.raises(TypeError, match="with_params"):
+        vehicle.params["C_sy"] = 1.0
+    with pytest.raises(ValueError):
+        vehicle.p[0] = 1.0  # the vector is read-only too
     with pytest.raises(KeyError, match="no parameter 'nonsense'"):
-        vehicle.params["nonsense"] = 1.0
+        vehicle.with_params(nonsense=1.0)
+    with pytest.raises(ValueError, match="finite"):
+        vehicle.with_params(C_sy=float("nan"))
 
 
 def _random_state(model, rng) -> np.ndarray:
@@ -156,7 +166,7 @@ def fd_around_equilibrium():
     model = railsim.load_vehicle()
     for name in ("C_px", "C_py", "C_sx"):
         assert model.params[name] == 0.0
-        model.params[name] = 2e4
+    model = model.with_params(C_px=2e4, C_py=2e4, C_sx=2e4)
     x_eq = equilibrium(model)
     sizes = _typical_sizes(model)
     states = [x_eq] + [
@@ -253,7 +263,7 @@ def test_at_rest_preloads_balance_gravity(speed):
 
 
 def test_steady_crosswind_pushes_the_car_body_sideways(vehicle):
-    vehicle.set_aero("steady")
+    vehicle = vehicle.with_aero("steady")
     f = vehicle.rhs(0.0, np.zeros(62))
     p = vehicle.params
     q = 0.5 * p["rho_air"] * p["A_ref"] * (p["V"] ** 2 + p["U_wind"] ** 2)
@@ -283,8 +293,7 @@ def test_every_diagonal_stiffness_term_is_restoring(vehicle):
 @pytest.mark.parametrize("name", STIFFNESSES)
 def test_each_suspension_stiffness_adds_restoring_stiffness(vehicle, name):
     base = _diagonal_stiffness(vehicle)
-    vehicle.params[name] = 1.5 * vehicle.params[name]
-    stiffer = _diagonal_stiffness(vehicle)
+    stiffer = _diagonal_stiffness(vehicle.with_params({name: 1.5 * vehicle.params[name]}))
     change = stiffer - base
     tol = 1e-9 * np.abs(base)
     assert np.all(change <= tol), [vehicle.state_names[k] for k in np.nonzero(change > tol)[0]]
@@ -310,5 +319,5 @@ def test_generated_c_matches_the_symbolic_system_evaluated_in_python():
     for _ in range(3):
         x = _random_state(model, rng)
         f_c = model.rhs(0.41, x)
-        f_py = reference.rhs(0.41, x, model.core.p)
+        f_py = reference.rhs(0.41, x, model.p)
         np.testing.assert_allclose(f_c, f_py, rtol=1e-11, atol=1e-11 * np.abs(f_py).max())

@@ -66,7 +66,7 @@ class TangentFlow:
     Parameters
     ----------
     model : CompiledODE
-        The model; its current parameters are used.
+        The model; its parameters are those of the flow unless a call passes ``p``.
     method : {"dopri5", "rk4"}
         ``dopri5``: adaptive, with the tolerances below.  ``rk4``: the
         classical fixed-step scheme with the largest step ``dt`` that divides
@@ -107,13 +107,18 @@ class TangentFlow:
         self.atol = 1e-3 * rtol if atol is None else atol
         self.dt = dt
         self.max_steps = max_steps
+        self.p = model.p
 
-    def param_step(self, name: str) -> float:
+    def _p(self, p) -> np.ndarray:
+        return self.p if p is None else self.model.vector(p)
+
+    def param_step(self, name: str, p=None) -> float:
         """Difference step of parameter ``name`` for ∂f/∂p: 1e-6 of its magnitude (at least 1e-9)."""
-        return 1e-6 * max(abs(self.model.params[name]), 1e-3)
+        return 1e-6 * max(abs(float(self._p(p)[self.model.param_names.index(name)])), 1e-3)
 
-    def __call__(self, x0, t0: float, t1: float, *, param: str | None = None) -> FlowDerivative:
-        """Integrate from (t0, x0) to t1 with the derivatives by x0 (and by ``param``).
+    def __call__(self, x0, t0: float, t1: float, *, param: str | None = None, p=None) -> FlowDerivative:
+        """Integrate from (t0, x0) to t1 with the derivatives by x0 (and by ``param``), parameters ``p``
+        (a vector or a mapping of overrides; None: the flow's).
 
         Raises
         ------
@@ -125,11 +130,14 @@ class TangentFlow:
         k = m + (param is not None)
         Y0 = np.zeros((self.n, k))
         Y0[self.keep, np.arange(m)] = 1.0
+        pv = self._p(p)
         p_index = -1 if param is None else self.model.param_names.index(param)
-        p_step = self.param_step(param) if param is not None else 0.0
+        p_step = self.param_step(param, pv) if param is not None else 0.0
         if self.method == "rk4":
             steps = self._rk4_steps(t1 - t0)
-            r = self.model.core.tangent_rk4(t0, x0, Y0, (t1 - t0) / steps, steps, param=p_index, param_step=p_step)
+            r = self.model.core.tangent_rk4(
+                t0, x0, Y0, (t1 - t0) / steps, steps, param=p_index, param_step=p_step, p=pv
+            )
             if r["steps"] < steps:
                 raise FlowError(f"variational equations became non-finite at t = {r['t']:.6g} s")
             calls = 4 * steps
@@ -144,6 +152,7 @@ class TangentFlow:
                 param=p_index,
                 param_step=p_step,
                 max_steps=self.max_steps,
+                p=pv,
             )
             if r["status"] != 0:
                 raise FlowError(f"variational equations stopped at t = {r['t']:.6g} s: {r['message']}")
@@ -160,25 +169,27 @@ class TangentFlow:
             raise FlowError(f"RK4 over {span:g} s needs {steps} steps of at most {self.dt:g} s")
         return steps
 
-    def trajectory(self, x0, t0: float, t1: float, *, samples: int = 400) -> np.ndarray:
+    def trajectory(self, x0, t0: float, t1: float, *, samples: int = 400, p=None) -> np.ndarray:
         """The states from t0 to t1 (no derivatives), by the same integrator: every RK4 step, or ``samples``
         rows of DOPRI5's dense output; the last row is φ(t1)."""
         x0 = np.asarray(x0, dtype=float)
         if self.method == "rk4":
             steps = self._rk4_steps(t1 - t0)
-            _, X, taken = self.model.core.rk4(t0, x0, (t1 - t0) / steps, steps, 1)
+            _, X, taken = self.model.core.rk4(t0, x0, (t1 - t0) / steps, steps, 1, self._p(p))
             ok = taken == steps
         else:
-            r = self.model.core.dopri5(t0, x0, t1, rtol=self.rtol, atol=self.atol, out_dt=(t1 - t0) / samples)
+            r = self.model.core.dopri5(
+                t0, x0, t1, rtol=self.rtol, atol=self.atol, out_dt=(t1 - t0) / samples, p=self._p(p)
+            )
             X, ok = r["x"], r["status"] == 0
         if not ok:
             raise FlowError(f"the flow stopped early between t = {t0:.6g} and {t1:.6g} s (non-finite or step size)")
         return X
 
-    def final_state(self, x0, t0: float, t1: float) -> np.ndarray:
+    def final_state(self, x0, t0: float, t1: float, *, p=None) -> np.ndarray:
         """φ(t1) alone (no derivatives), by the same integrator."""
-        return self.trajectory(x0, t0, t1, samples=1)[-1]
+        return self.trajectory(x0, t0, t1, samples=1, p=p)[-1]
 
-    def monodromy(self, x0, period: float, t0: float = 0.0) -> np.ndarray:
+    def monodromy(self, x0, period: float, t0: float = 0.0, *, p=None) -> np.ndarray:
         """∂φ_T/∂x0 over one period T (the monodromy matrix of a periodic orbit through x0)."""
-        return self(x0, t0, t0 + period).M
+        return self(x0, t0, t0 + period, p=p).M

@@ -244,7 +244,7 @@ def _benettin(model, x, Y, keep, t0: float, dt: float, total: int, per_chunk: in
     done, t = 0, t0
     for c in range(chunks):
         m = min(per_chunk, total - done)
-        r = model.core.tangent_rk4(t, x, Y, dt, m)
+        r = model.core.tangent_rk4(t, x, Y, dt, m, p=model.p)
         if r["steps"] < m:
             raise FlowError(f"the state or its tangent vectors became non-finite at t = {r['t']:.6g} s")
         x, done = r["x"], done + m
@@ -274,7 +274,7 @@ def trace_mean(model, x0, *, t0: float, t1: float, dt: float) -> float:
     """
     steps = max(1, round((t1 - t0) / dt))
     h = (t1 - t0) / steps
-    ts, X, taken = model.core.rk4(t0, np.asarray(x0, dtype=float), h, steps, 1)
+    ts, X, taken = model.core.rk4(t0, np.asarray(x0, dtype=float), h, steps, 1, model.p)
     if taken < steps:
         raise FlowError(f"the state became non-finite at t = {t0 + taken * h:.6g} s")
     tr = np.array([np.trace(model.jacobian(ti, xi)) for ti, xi in zip(ts, X)])

@@ -217,6 +217,17 @@ class _Shooting:
         self.t0 = t0
         self.x_ref = self.x_base.copy()
         self.g = np.zeros(self.keep.size)
+        #: The parameters of the orbits: the flow's, with the continuation parameter set per evaluation.
+        self.k_param = None if param is None else model.param_names.index(param)
+        self.current = flow.p
+
+    def vector(self, mu: float) -> np.ndarray:
+        """The parameter vector with the continuation parameter at ``mu``."""
+        if self.k_param is None:
+            return self.current
+        v = np.array(self.flow.p, dtype=float)
+        v[self.k_param] = mu
+        return v
 
     @property
     def autonomous(self) -> bool:
@@ -251,7 +262,7 @@ class _Shooting:
         """The phase condition ⟨f(x_ref), x0 − x_ref⟩ = 0 (scaled, unit normal)."""
         self.x_ref = np.array(x_ref, dtype=float)
         if self.autonomous:
-            f = self.model.rhs(self.t0, self.x_ref)[self.keep] / self.D
+            f = self.model.rhs(self.t0, self.x_ref, self.current)[self.keep] / self.D
             norm = np.linalg.norm(f)
             if not norm > 0:
                 raise ContinuationError("the reference point is an equilibrium (f = 0): not on a periodic orbit")
@@ -261,16 +272,16 @@ class _Shooting:
         """G(U), its Jacobian ∂G/∂U (all columns) and the monodromy matrix at U."""
         x0, T, mu = self.unpack(U)
         if self.param is not None:
-            self.model.params[self.param] = mu
+            self.current = self.vector(mu)
         if not T > 0:
             raise ContinuationError(f"the period became non-positive ({T:g} s)")
-        fl = self.flow(x0, self.t0, self.t0 + T, param=self.param)
+        fl = self.flow(x0, self.t0, self.t0 + T, param=self.param, p=self.current)
         keep, D = self.keep, self.D
         m = keep.size
         G = [(fl.x - x0)[keep] / D]
         cols = [(fl.M[np.ix_(keep, keep)] * D[None, :] - np.diag(D)) / D[:, None]]
         if self.autonomous:
-            fT = self.model.rhs(self.t0 + T, fl.x)
+            fT = self.model.rhs(self.t0 + T, fl.x, self.current)
             cols.append((fT[keep] / D * self.T_s)[:, None])
         if self.param is not None:
             cols.append((fl.dp[keep] / D * self.mu_s)[:, None])
@@ -313,7 +324,7 @@ class _MultipleShooting(_Shooting):
         """The unknowns of the orbit through x0: the arcs' starts from the flow of x0 over one period T."""
         points = [np.asarray(x0, dtype=float)]
         for a, b in self._times(T)[:-1]:
-            points.append(self.flow.final_state(points[-1], a, b))
+            points.append(self.flow.final_state(points[-1], a, b, p=self.vector(mu)))
         parts = [pt[self.keep] / (self.D * self.s) for pt in points]
         if self.autonomous:
             parts.append([T / self.T_s])
@@ -334,7 +345,7 @@ class _MultipleShooting(_Shooting):
     def evaluate(self, U):
         x0, T, mu = self.unpack(U)
         if self.param is not None:
-            self.model.params[self.param] = mu
+            self.current = self.vector(mu)
         if not T > 0:
             raise ContinuationError(f"the period became non-positive ({T:g} s)")
         keep, D, k, m = self.keep, self.D, self.keep.size, self.m
@@ -344,7 +355,7 @@ class _MultipleShooting(_Shooting):
         G = np.zeros(GU.shape[0])
         M = np.eye(self.model.n_states)
         for j, (a, b) in enumerate(self._times(T)):
-            fl = self.flow(xs[j], a, b, param=self.param)
+            fl = self.flow(xs[j], a, b, param=self.param, p=self.current)
             nxt = (j + 1) % m
             rows = slice(j * k, (j + 1) * k)
             G[rows] = (fl.x - xs[nxt])[keep] / D
@@ -353,7 +364,7 @@ class _MultipleShooting(_Shooting):
             col = m * k
             if self.autonomous:
                 # dφ/dT: the arc ends later by 1/m and (autonomous) starts later by j/m without changing
-                fT = self.model.rhs(b, fl.x)
+                fT = self.model.rhs(b, fl.x, self.current)
                 GU[rows, col] = fT[keep] / D * self.T_s / m
                 col += 1
             if self.param is not None:
@@ -435,7 +446,7 @@ def _floquet(sh: _Shooting, x0, M, n_states: int) -> tuple[np.ndarray, int]:
     w, V = np.linalg.eig(M[np.ix_(keep, keep)])
     trivial_value = None
     if sh.autonomous:
-        f = sh.model.rhs(sh.t0, x0)[keep] / sh.D
+        f = sh.model.rhs(sh.t0, x0, sh.current)[keep] / sh.D
         Vs = V / sh.D[:, None]
         cos = np.abs(f.conj() @ Vs) / (np.linalg.norm(f) * np.linalg.norm(Vs, axis=0))
         trivial_value = w[int(np.argmax(cos))]
@@ -457,7 +468,7 @@ def estimate_period(model, x0, *, t0: float = 0.0, t_max: float, rtol: float = 1
     state's range (else the closest return).
     """
     x0 = np.asarray(x0, dtype=float)
-    r = model.core.dopri5(t0, x0, t0 + t_max, rtol=rtol, atol=1e-3 * rtol, out_dt=t_max / 2000)
+    r = model.core.dopri5(t0, x0, t0 + t_max, rtol=rtol, atol=1e-3 * rtol, out_dt=t_max / 2000, p=model.p)
     span = r["x"].max(axis=0) - r["x"].min(axis=0)
     f = model.rhs(t0, x0)
     speed = np.where(span > 0, np.abs(f) / np.where(span > 0, span, 1.0), 0.0)
@@ -465,7 +476,8 @@ def estimate_period(model, x0, *, t0: float = 0.0, t_max: float, rtol: float = 1
     if not speed[j] > 0:
         raise ContinuationError("estimate_period: the state does not move (an equilibrium?)")
     ev = model.core.dopri5(
-        t0, x0, t0 + t_max, rtol=rtol, atol=1e-3 * rtol, events=[(j, x0[j], 1 if f[j] > 0 else -1)], max_out=2
+        t0, x0, t0 + t_max, rtol=rtol, atol=1e-3 * rtol, events=[(j, x0[j], 1 if f[j] > 0 else -1)], max_out=2,
+        p=model.p,
     )
     if ev["event_t"].size == 0:
         raise ContinuationError(f"estimate_period: no return to the section within {t_max:g} s")
@@ -558,7 +570,7 @@ def _setup(flow: TangentFlow, x0, period, param, param_scale, forced_period, t0,
         raise ContinuationError(f"the period must be positive, got {T!r}")
     amp = _amplitude(flow, x0, T, t0)
     D = _scales(amp, flow.keep)
-    mu = model.params[param] if param is not None else np.nan
+    mu = flow.model.params[param] if param is not None else np.nan
     if segments > 1:
         sh = _MultipleShooting(model, flow, x0, D, T, param, param_scale, forced_period, t0, segments=segments)
     else:
@@ -567,16 +579,16 @@ def _setup(flow: TangentFlow, x0, period, param, param_scale, forced_period, t0,
     return sh, sh.pack(x0, T, mu)
 
 
-def _amplitude(flow: TangentFlow, x0, T: float, t0: float) -> np.ndarray:
+def _amplitude(flow: TangentFlow, x0, T: float, t0: float, p=None) -> np.ndarray:
     """Half the peak-to-peak value of every state over one period, by the flow's own integrator."""
-    X = flow.trajectory(x0, t0, t0 + T)
+    X = flow.trajectory(x0, t0, t0 + T, p=p)
     return 0.5 * (X.max(axis=0) - X.min(axis=0))
 
 
 def _orbit(sh: _Shooting, pt: _Point, n: int) -> PeriodicOrbit:
     x0, T, mu = sh.unpack(pt.U)
     mult, trivial = _floquet(sh, x0, pt.M, n)
-    amp = _amplitude(sh.flow, x0, T, sh.t0)
+    amp = _amplitude(sh.flow, x0, T, sh.t0, sh.vector(mu))
     return PeriodicOrbit(mu, T, x0, mult, trivial, len(sh.flow.neutral), amp, pt.G)
 
 
@@ -618,7 +630,7 @@ def continue_periodic_orbits(
     Parameters
     ----------
     model : CompiledODE
-        Any compiled model; ``model.params[param]`` is varied and restored.
+        Any compiled model, not changed (the orbits' parameter is their own).
     param : str
         The continuation parameter (model units, e.g. ``"V"`` in m/s).
     x0 : array_like
@@ -693,94 +705,89 @@ def continue_periodic_orbits(
     ds = (step if step is not None else span / 40) / span
     ds_max = (max_step if max_step is not None else span / 10) / span
     ds_min = (min_step if min_step is not None else 1e-5 * span) / span
-    saved = model.params[param]
     n = model.n_states
     orbits: list[PeriodicOrbit] = []
     bifurcations: list[Bifurcation] = []
     folds: list[PeriodicOrbit] = []
     status, message = "max-points", f"{max_points} points computed"
-    try:
-        model.params[param] = start
-        flow = TangentFlow(model, method=method, rtol=rtol, dt=dt)
-        sh, U = _setup(flow, np.asarray(x0, dtype=float), period, param, span, forced_period, t0, t_max, segments)
-        if amplitude_direction is None:
-            pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=True)
-            e_mu = np.zeros(pt.U.size)
-            e_mu[-1] = direction
-            tau = _tangent(pt.GU, e_mu)
-        else:
-            # near a Hopf point: the first orbit keeps the amplitude of x0 along the direction and finds its
-            # parameter; the branch is followed towards growing amplitude
-            e_a = np.zeros(U.size)
-            e_a[: sh.keep.size] = np.asarray(amplitude_direction, dtype=float)[sh.keep] / sh.D
-            if not np.linalg.norm(e_a) > 0:
-                raise ContinuationError("the amplitude direction has no component on the non-neutral states")
-            e_a /= np.linalg.norm(e_a)
-            pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=False, border=(e_a, U))
-            tau = _tangent(pt.GU, e_a)
-        orbits.append(_orbit(sh, pt, n))
-        T0 = orbits[0].period
-        D0 = sh.D.copy()  # the first scales: sizes are measured in them whatever rescaling follows
-        amp0 = float(np.max(orbits[0].amplitude[sh.keep] / D0))
-        sizes = [1.0]  # orbit size relative to the first
-        _report(progress, callback, orbits[-1], param)
-        while len(orbits) < max_points:
-            sh.set_reference(orbits[-1].state)
-            U_pred = pt.U + ds * tau
-            try:
-                new = _newton(sh, U_pred, tol=tol, max_iter=max_newton, fix_param=False, border=(tau, U_pred))
-            except (ContinuationError, FlowError):
-                ds *= 0.4
-                if ds < ds_min:
-                    status, message = "step-size", f"the corrector failed down to the minimum step at {param} = "
-                    message += f"{orbits[-1].param:.6g}"
-                    break
-                continue
-            new_tau = _tangent(new.GU, tau)
-            orbit = _orbit(sh, new, n)
-            mu = orbit.param
-            if mu < lo - 1e-12 * span or mu > hi + 1e-12 * span:
-                status, message = "range", f"{param} left [{lo:g}, {hi:g}]"
+    flow = TangentFlow(model.with_params({param: start}), method=method, rtol=rtol, dt=dt)
+    sh, U = _setup(flow, np.asarray(x0, dtype=float), period, param, span, forced_period, t0, t_max, segments)
+    if amplitude_direction is None:
+        pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=True)
+        e_mu = np.zeros(pt.U.size)
+        e_mu[-1] = direction
+        tau = _tangent(pt.GU, e_mu)
+    else:
+        # near a Hopf point: the first orbit keeps the amplitude of x0 along the direction and finds its
+        # parameter; the branch is followed towards growing amplitude
+        e_a = np.zeros(U.size)
+        e_a[: sh.keep.size] = np.asarray(amplitude_direction, dtype=float)[sh.keep] / sh.D
+        if not np.linalg.norm(e_a) > 0:
+            raise ContinuationError("the amplitude direction has no component on the non-neutral states")
+        e_a /= np.linalg.norm(e_a)
+        pt = _newton(sh, U, tol=tol, max_iter=2 * max_newton, fix_param=False, border=(e_a, U))
+        tau = _tangent(pt.GU, e_a)
+    orbits.append(_orbit(sh, pt, n))
+    T0 = orbits[0].period
+    D0 = sh.D.copy()  # the first scales: sizes are measured in them whatever rescaling follows
+    amp0 = float(np.max(orbits[0].amplitude[sh.keep] / D0))
+    sizes = [1.0]  # orbit size relative to the first
+    _report(progress, callback, orbits[-1], param)
+    while len(orbits) < max_points:
+        sh.set_reference(orbits[-1].state)
+        U_pred = pt.U + ds * tau
+        try:
+            new = _newton(sh, U_pred, tol=tol, max_iter=max_newton, fix_param=False, border=(tau, U_pred))
+        except (ContinuationError, FlowError):
+            ds *= 0.4
+            if ds < ds_min:
+                status, message = "step-size", f"the corrector failed down to the minimum step at {param} = "
+                message += f"{orbits[-1].param:.6g}"
                 break
-            size = float(np.max(orbit.amplitude[sh.keep] / D0)) / amp0
-            turned = new_tau[-1] * tau[-1] < 0  # the parameter turned: a fold between the two points
-            if size < 0.1 and (turned or size < sizes[-1]):
-                # a small orbit still shrinking, or one that turned (an orbit through zero amplitude
-                # comes back as the same orbit, half a period on): the branch ends at a Hopf point
-                status, message = "collapsed", f"the orbit shrinks to the equilibrium (a Hopf point) near {param} = "
-                message += f"{mu:.6g}"
-                if not turned:
-                    orbits.append(orbit)
-                    _report(progress, callback, orbit, param)
-                break
-            sizes.append(size)
+            continue
+        new_tau = _tangent(new.GU, tau)
+        orbit = _orbit(sh, new, n)
+        mu = orbit.param
+        if mu < lo - 1e-12 * span or mu > hi + 1e-12 * span:
+            status, message = "range", f"{param} left [{lo:g}, {hi:g}]"
+            break
+        size = float(np.max(orbit.amplitude[sh.keep] / D0)) / amp0
+        turned = new_tau[-1] * tau[-1] < 0  # the parameter turned: a fold between the two points
+        if size < 0.1 and (turned or size < sizes[-1]):
+            # a small orbit still shrinking, or one that turned (an orbit through zero amplitude
+            # comes back as the same orbit, half a period on): the branch ends at a Hopf point
+            status, message = "collapsed", f"the orbit shrinks to the equilibrium (a Hopf point) near {param} = "
+            message += f"{mu:.6g}"
+            if not turned:
+                orbits.append(orbit)
+                _report(progress, callback, orbit, param)
+            break
+        sizes.append(size)
+        if turned:
+            sign = float(np.sign(tau[-1]))
+            fold = _refine_fold(sh, pt, tau, ds, new, tol, max_newton, n) if refine_folds else None
+            folds.append(fold or _extreme(orbits[-1], orbit, sign))
+        bif = _classify(orbits[-1], orbit, len(orbits) - 1, turned)
+        if bif is not None:
             if turned:
-                sign = float(np.sign(tau[-1]))
-                fold = _refine_fold(sh, pt, tau, ds, new, tol, max_newton, n) if refine_folds else None
-                folds.append(fold or _extreme(orbits[-1], orbit, sign))
-            bif = _classify(orbits[-1], orbit, len(orbits) - 1, turned)
-            if bif is not None:
-                if turned:
-                    bif.param = folds[-1].param
-                bifurcations.append(bif)
-            orbits.append(orbit)
-            _report(progress, callback, orbit, param)
-            pt, tau = new, new_tau
-            grown = float(np.max(orbit.amplitude[sh.keep] / sh.D))
-            if grown > 3.0 or grown < 1.0 / 3.0:
-                # the orbit has grown (from a Hopf point) or shrunk threefold: scale the states by its amplitudes
-                # again, so that tolerances and steps keep their meaning
-                pt, tau = _rescaled(sh, pt, tau, orbit)
-                ds /= max(grown, 1.0)  # the same step of the orbit in the new, larger scales
-            if max_folds is not None and len(folds) >= max_folds:
-                status, message = "folds", f"stopped after {len(folds)} fold(s)"
-                break
-            if orbit.period > 20 * T0:
-                status, message = "period", f"the period grew beyond 20 times its start value near {param} = {mu:.6g}"
-                break
-            ds = min(ds_max, ds * (1.6 if new.iterations <= 2 else 1.2 if new.iterations <= 4 else 0.7))
-    finally:
-        model.params[param] = saved
+                bif.param = folds[-1].param
+            bifurcations.append(bif)
+        orbits.append(orbit)
+        _report(progress, callback, orbit, param)
+        pt, tau = new, new_tau
+        grown = float(np.max(orbit.amplitude[sh.keep] / sh.D))
+        if grown > 3.0 or grown < 1.0 / 3.0:
+            # the orbit has grown (from a Hopf point) or shrunk threefold: scale the states by its amplitudes
+            # again, so that tolerances and steps keep their meaning
+            pt, tau = _rescaled(sh, pt, tau, orbit)
+            ds /= max(grown, 1.0)  # the same step of the orbit in the new, larger scales
+        if max_folds is not None and len(folds) >= max_folds:
+            status, message = "folds", f"stopped after {len(folds)} fold(s)"
+            break
+        if orbit.period > 20 * T0:
+            status, message = "period", f"the period grew beyond 20 times its start value near {param} = {mu:.6g}"
+            break
+        ds = min(ds_max, ds * (1.6 if new.iterations <= 2 else 1.2 if new.iterations <= 4 else 0.7))
     return _branch(param, model.state_names, orbits, folds, bifurcations, len(sh.flow.neutral), status, message)
 
 

@@ -29,7 +29,7 @@ import platform
 import time
 import traceback
 
-#: Compiled vehicles of this worker process by (aero, contact), with their default parameters.
+#: Compiled vehicles of this worker process by (aero, contact, track, spec), at their default parameters.
 _MODELS: dict = {}
 
 
@@ -44,11 +44,8 @@ def _vehicle(aero: str, contact: str | None, track: dict | None = None, spec: st
 
             t = Track(**track)
         model = railsim.load_vehicle(aero=aero, contact=contact, track=t, **({"spec": spec} if spec else {}))
-        _MODELS[key] = (model, dict(model.params.items()))
-    model, defaults = _MODELS[key]
-    for name, value in defaults.items():
-        model.params[name] = value
-    return model
+        _MODELS[key] = model
+    return _MODELS[key]
 
 
 def versions() -> dict[str, str]:
@@ -136,8 +133,7 @@ def run_case(study: dict, case: dict) -> dict:
         record["versions"] = versions()
         model = _vehicle(study["aero"], study["contact"], study.get("track"), study.get("vehicle_spec"))
         record["model_hash"] = getattr(model, "fingerprint", None)
-        for name, value in {**study["parameters"], **case["params"]}.items():
-            model.params[name] = value
+        model = model.with_params({**study["parameters"], **case["params"]})
         speed, details = response(model, study["response"], study["options"])
         value = None if speed is None else 3.6 * speed  # the record's unit: km/h
         details = _record_details(details)
