@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-SOURCES := pyproject.toml setup.py $(wildcard generated/*) $(wildcard modelgen/*.py) modelgen/runtime/rt.h
+SOURCES := pyproject.toml setup.py $(wildcard generated/*) $(wildcard modelgen/*.py) $(wildcard modelgen/runtime/*.h) modelgen/runtime/_runtime.pyx
 export RAILSIM_CACHE ?= $(CURDIR)/.cache/railsim
 
 .PHONY: all venv build generate check test lint bench bench-study demo clean
@@ -46,4 +46,4 @@ demo: $(STAMP)
 	$(PY) -m railsim.demo
 
 clean:
-	rm -rf build *.egg-info railsim/*.so .cache
+	rm -rf build *.egg-info railsim/*.so modelgen/*.so modelgen/runtime/_runtime.c .cache

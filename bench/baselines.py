@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -147,3 +148,40 @@ def single_trajectory_critical_speed(model, *, start: float, lowest: float, step
         if r.speed is not None and (best is None or r.speed < best):
             best = r.speed
     return best
+
+
+def runtime_compile_seconds(build_dir: Path) -> float:
+    """Seconds to cythonize and compile ``modelgen/runtime/_runtime.pyx`` into ``build_dir``.
+
+    What the previous design spent on every model besides the model's own C
+    (it compiled a copy of the runtime's wrapper with each one).
+    """
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from Cython.Build import cythonize
+    from setuptools import Distribution, Extension
+
+    from modelgen.build import RUNTIME_DIR
+    from modelgen.flags import COMPILE_ARGS, LINK_ARGS
+
+    build_dir.mkdir(parents=True, exist_ok=True)
+    pyx = build_dir / "_runtime_copy.pyx"
+    pyx.write_text((RUNTIME_DIR / "_runtime.pyx").read_text())
+    ext = Extension(
+        "_runtime_copy",
+        sources=[str(pyx)],
+        include_dirs=[str(RUNTIME_DIR)],
+        extra_compile_args=list(COMPILE_ARGS),
+        extra_link_args=list(LINK_ARGS),
+        libraries=["dl"],
+    )
+    t0 = time.perf_counter()
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        modules = cythonize([ext], quiet=True, build_dir=str(build_dir / "cython"), language_level=3, force=True)
+        dist = Distribution({"ext_modules": modules, "script_args": ["build_ext"]})
+        cmd = dist.get_command_obj("build_ext")
+        cmd.build_lib, cmd.build_temp = str(build_dir / "lib"), str(build_dir / "tmp")
+        cmd.ensure_finalized()
+        cmd.run()
+    return time.perf_counter() - t0

@@ -46,9 +46,9 @@ FRESH_EDITED_SPEC = """
 import json, sys, time
 t0 = time.perf_counter()
 from modelgen.generated import runtime_values
-from railsim.vehicle import VehicleModel, vehicle_extension
+from railsim.vehicle import VehicleModel, vehicle_library
 t1 = time.perf_counter()
-model = VehicleModel(vehicle_extension(sys.argv[1]), runtime_values(sys.argv[1]))
+model = VehicleModel(vehicle_library(sys.argv[1]), runtime_values(sys.argv[1]))
 t2 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "calls": t2 - t1, "K_px": model.params["K_px"],
                   "sympy": "sympy" in sys.modules}))
@@ -99,12 +99,12 @@ def bench_vehicle_codegen(
         t0 = time.perf_counter()
         report = generate(DEFAULT_SPEC, out_dir, force=True)
         t1 = time.perf_counter()
-        ext = compile_generated(out_dir, "paper_vehicle")
+        library = compile_generated(out_dir, "paper_vehicle")
         t2 = time.perf_counter()
         cold = t2 - t0
         if report.up_to_date:
             raise RuntimeError("generate(force=True) took the fast path")
-        same = ext.FINGERPRINT == model.fingerprint
+        same = library.metadata["fingerprint"] == model.fingerprint
         break_even = (cold - lam_setup) / (rhs_times[1] - rhs_times[0])
         rows.append(
             Row(
@@ -141,7 +141,7 @@ def bench_vehicle_codegen(
                 cold / warm,
                 "≤ 2 s",
                 warm <= 2,
-                f"generate {t4 - t3:.3f} s (up to date), compile_generated {t5 - t4:.3f} s (in-process module memo)",
+                f"generate {t4 - t3:.3f} s (up to date), compile_generated {t5 - t4:.3f} s (in-process library memo)",
             )
         )
 
@@ -159,7 +159,7 @@ def bench_vehicle_codegen(
                 cold / fresh["calls"],
                 "≤ 2 s",
                 fresh["calls"] <= 2,
-                f"the two calls incl. SymPy import and .so load; import modelgen.generated "
+                f"the two calls incl. SymPy import and library load; import modelgen.generated "
                 f"{fresh['import']:.2f} s; whole process {fresh['wall']:.2f} s",
             )
         )
@@ -187,7 +187,15 @@ def bench_vehicle_codegen(
 
 
 def bench_lorenz(settings: Settings, rows: list[Row]) -> None:
-    """``build_ode`` of Lorenz-63 cold and cached (same and fresh process)."""
+    """``build_ode`` of Lorenz-63 cold and cached (same and fresh process).
+
+    The cold build compiles the model's C file alone (the runtime is
+    precompiled).  Its baseline is the previous design, which compiled the
+    runtime's Cython wrapper with every model: this cold build plus one
+    cythonize + C compile of ``modelgen/runtime/_runtime.pyx``, timed here.
+    """
+    from baselines import runtime_compile_seconds
+
     from modelgen.ode import build_ode
 
     with tempfile.TemporaryDirectory(prefix="railsim-bench-") as tmp, cache_dir(Path(tmp) / "cache") as cache:
@@ -200,17 +208,20 @@ def bench_lorenz(settings: Settings, rows: list[Row]) -> None:
         t2 = time.perf_counter()
         cold, warm = t1 - t0, t2 - t1
         fresh = fresh_process(FRESH_LORENZ, [json.dumps(LORENZ)], cache)
+        log("baseline: the runtime's Cython wrapper compiled once more, as the previous design did per model")
+        runtime = runtime_compile_seconds(Path(tmp) / "runtime")
+    before = cold + runtime
     rows.append(
         Row(
             "build_ode Lorenz-63, cold (empty cache)",
             cold,
             "s",
-            warm,
-            "cached, same process",
-            warm / cold,
-            "",
-            None,
-            "derive, emit, Cython + C compile",
+            before,
+            "+ the runtime compiled per model (previous design)",
+            before / cold,
+            "≤ 3 s",
+            cold <= 3,
+            f"derive, emit, C compile of the model file alone; the runtime's cythonize + compile {runtime:.1f} s",
         )
     )
     rows.append(
@@ -221,7 +232,7 @@ def bench_lorenz(settings: Settings, rows: list[Row]) -> None:
             cold,
             "cold",
             cold / warm,
-            note="in-process module memo",
+            note="in-process library memo",
         )
     )
     rows.append(
@@ -232,7 +243,7 @@ def bench_lorenz(settings: Settings, rows: list[Row]) -> None:
             cold,
             "cold",
             cold / fresh["calls"],
-            note=f"disk cache hit, .so load; import modelgen.ode {fresh['import']:.2f} s; "
+            note=f"disk cache hit, library load; import modelgen.ode {fresh['import']:.2f} s; "
             f"whole process {fresh['wall']:.2f} s",
         )
     )

@@ -2,53 +2,57 @@
 
 In: an :class:`~modelgen.system.ExplicitSystem` (plus the number of runtime
 tables it uses).
-Out: a directory with ``<module>.c`` (the model), ``<module>.pyx`` (its
-wrapper) and ``rt.h``; a compiled extension module loaded from a per-user
-cache keyed by the fingerprint of the symbolic system, the code-generation
-options, the compiler flags and the tool versions.  An unchanged model is
-never recompiled; an edited one never loads stale code.
+Out: a directory with ``<module>_model.c`` (the model: its functions, its
+ABI record and its metadata, see ``runtime/rt_model.h``), compiled alone by
+the C compiler into a shared library and loaded by the precompiled runtime
+(:class:`modelgen._runtime.Library`); the library lives in a per-user cache
+under one key (:func:`cache_key`): what the model is compiled from, the
+code generator, the ABI header, the compiler flags and the tool versions.
+An unchanged model is never recompiled; an edited one never loads stale
+code.
 
-The cache lives in ``$RAILSIM_CACHE`` or ``~/.cache/railsim`` (or, when that
-is not writable, in ``<tmp>/railsim-cache-<uid>``).  Builds go to a temporary
-directory that is renamed into place, so an interrupted build leaves nothing
-half-written behind; temporary directories of killed builds are removed
-after an hour.  Each entry holds a ``MANIFEST`` (its key and the SHA-256 of
-its shared library, written last); an entry without a valid one, or whose
-module does not import, is rebuilt with a notice on stderr.  Compiler
-errors are raised with the compiler's own output, never swallowed.
+The cache lives in ``$MODELGEN_CACHE`` (or ``$RAILSIM_CACHE``, railsim's
+name for the same directory) or ``~/.cache/railsim`` (or, when that is not
+writable, in ``<tmp>/railsim-cache-<uid>``).  Builds go to a temporary
+directory that is renamed into place, so an interrupted build leaves
+nothing half-written behind; temporary directories of killed builds are
+removed after an hour.  Each entry holds a ``MANIFEST`` (its key and the
+SHA-256 of its shared library, written last); an entry without a valid one,
+or whose library does not load, is rebuilt with a notice on stderr.
+Compiler errors are raised with the compiler's own output, never
+swallowed.
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib.machinery
-import importlib.util
-import io
 import os
 import platform
+import shlex
 import shutil
+import subprocess
 import sys
 import sysconfig
 import tempfile
 import time
 from collections.abc import Callable
-from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
-from modelgen.cython_code import PYX_TEMPLATE, pyx_source
 from modelgen.flags import COMPILE_ARGS, DEFAULT_CHUNK, LINK_ARGS
 
-if TYPE_CHECKING:  # SymPy is imported only to emit code, not to load a cached module
+if TYPE_CHECKING:  # SymPy is imported only to emit code, not to load a cached model
+    from modelgen._runtime import Library
     from modelgen.system import ExplicitSystem
 
-RUNTIME_DIR = Path(__file__).resolve().parent / "runtime"
-RUNTIME_HEADER = RUNTIME_DIR / "rt.h"
+PACKAGE_DIR = Path(__file__).resolve().parent
+RUNTIME_DIR = PACKAGE_DIR / "runtime"
+#: The header a generated model is compiled with (its tables, helpers and ABI record).
+MODEL_HEADER = RUNTIME_DIR / "rt_model.h"
 
 #: Bump when the layout of generated code changes.
-CODEGEN_VERSION = "1"
+CODEGEN_VERSION = "2"
 
 
 class BuildError(RuntimeError):
@@ -66,44 +70,59 @@ class EmittedModel:
     directory: Path
     module: str
     c_file: Path
-    pyx_file: Path
     fingerprint: str
     seconds: float
+
+
+def compiler() -> list[str]:
+    """The C compiler command: ``$CC``, else the one Python was built with, else ``cc``."""
+    cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
+    return shlex.split(cc)
 
 
 def tool_versions() -> str:
     """Versions that change generated or compiled code (read from the installed metadata: no imports)."""
     from importlib.metadata import version
 
-    cc = sysconfig.get_config_var("CC") or "cc"
     return (
-        f"python={platform.python_version()} sympy={version('sympy')} cython={version('Cython')} "
-        f"numpy={version('numpy')} cc={cc} machine={platform.machine()} codegen={CODEGEN_VERSION}"
+        f"python={platform.python_version()} sympy={version('sympy')} numpy={version('numpy')} "
+        f"cc={' '.join(compiler())} machine={platform.machine()} codegen={CODEGEN_VERSION}"
     )
 
 
-def build_key(fingerprint: str, chunk: int = DEFAULT_CHUNK) -> str:
-    """Cache key of a model: symbolic fingerprint, options, flags, versions, runtime."""
-    h = hashlib.sha256()
-    for part in (
-        fingerprint,
-        f"chunk={chunk}",
-        " ".join(COMPILE_ARGS),
-        tool_versions(),
-        RUNTIME_HEADER.read_text(),
-        PYX_TEMPLATE,
-        Path(__file__).with_name("ccode.py").read_text(),
-        Path(__file__).with_name("runtime_functions.py").read_text(),
-        Path(__file__).with_name("system.py").read_text(),
-    ):
-        h.update(part.encode())
-        h.update(b"\0")
+def generator_digest(h) -> None:
+    """Feed ``h`` with what generated code depends on besides its subject: modelgen's sources and the
+    model header, SymPy's version and Python's."""
+    from importlib.metadata import version
+
+    for src in sorted(PACKAGE_DIR.glob("*.py")) + [MODEL_HEADER]:
+        h.update(src.name.encode() + b"\0" + src.read_bytes())
+    h.update(f"sympy={version('sympy')} python={platform.python_version_tuple()[:2]}".encode())
+
+
+def cache_key(subject: str) -> str:
+    """The one cache key of a compiled model.
+
+    Parameters
+    ----------
+    subject : str
+        What the model is compiled from: ``system <fingerprint> chunk=<n>``
+        for a system (:func:`cached_build`), ``spec <structure JSON>`` for a
+        spec (:func:`modelgen.generated.structure_key`).
+
+    The key also covers the code generator (:func:`generator_digest`), the
+    compiler flags and the tool versions.
+    """
+    h = hashlib.sha256(b"modelgen-model\0")
+    h.update(subject.encode() + b"\0")
+    generator_digest(h)
+    h.update(" ".join(COMPILE_ARGS + LINK_ARGS).encode() + b"\0" + tool_versions().encode())
     return h.hexdigest()
 
 
 def cache_root() -> Path:
     """Directory of the compiled-model cache."""
-    env = os.environ.get("RAILSIM_CACHE")
+    env = os.environ.get("MODELGEN_CACHE") or os.environ.get("RAILSIM_CACHE")
     return Path(env) if env else Path.home() / ".cache" / "railsim"
 
 
@@ -134,10 +153,10 @@ def emit_sources(
     chunk: int = DEFAULT_CHUNK,
     n_tables: tuple[int, int] | None = None,
     header: str = "",
-    metadata: str = "{}",
+    metadata: dict | None = None,
     units: dict[str, str] | None = None,
 ) -> EmittedModel:
-    """Write ``<module>_model.c``, ``<module>.pyx`` and ``rt.h`` into ``directory``.
+    """Write ``<module>_model.c``, the model with its ABI record, into ``directory``.
 
     Parameters
     ----------
@@ -146,19 +165,22 @@ def emit_sources(
     directory : Path
         Output directory (created).
     module : str
-        Python module name of the extension (last dotted component is used
-        for the file names).
+        Name of the model library (its last dotted component names the file).
     chunk : int
         Maximum statements per generated C function.
     n_tables : (int, int), optional
         Numbers of cubic and piecewise-linear tables (default: counted).
     header : str
         A C comment placed at the top of the model file.
-    metadata : str
-        JSON text stored in the module as ``METADATA_JSON``.
+    metadata : dict, optional
+        More metadata for the record (e.g. the roles of the states); the
+        name, fingerprint, states, parameters and output channels are the
+        system's (:func:`model_metadata`).
     units : dict of str to str, optional
         SI units of states and parameters by name (the C file's legend).
     """
+    import json
+
     t0 = time.perf_counter()
     directory.mkdir(parents=True, exist_ok=True)
     base = module.rsplit(".", 1)[-1]
@@ -166,26 +188,26 @@ def emit_sources(
     from modelgen.ccode import CModule
     from modelgen.system import jacobian_chain
 
-    chain = jacobian_chain(system)
-    c_text = CModule(system, chain, chunk=chunk, units=units).source(header=header)
     n_cubic, n_pwl = n_tables if n_tables is not None else count_tables(system)
-    c_file = directory / f"{base}_model.c"
-    pyx_file = directory / f"{base}.pyx"
-    pyx_text = pyx_source(
-        name=system.name,
-        c_file=c_file.name,
-        fingerprint=fingerprint,
-        state_names=system.state_names,
-        param_names=system.param_names,
-        n_cubic=n_cubic,
-        n_pwl=n_pwl,
-        metadata=metadata,
-        outputs=[(o.name, o.unit, o.description) for o in system.outputs],
+    meta = {**(metadata or {}), **model_metadata(system)}
+    chain = jacobian_chain(system)
+    c_text = CModule(system, chain, chunk=chunk, units=units).source(
+        header=header, metadata=json.dumps(meta, sort_keys=True, separators=(",", ":")), n_tables=(n_cubic, n_pwl)
     )
+    c_file = directory / f"{base}_model.c"
     _write_if_changed(c_file, c_text)
-    _write_if_changed(pyx_file, pyx_text)
-    _write_if_changed(directory / "rt.h", RUNTIME_HEADER.read_text())
-    return EmittedModel(directory, module, c_file, pyx_file, fingerprint, time.perf_counter() - t0)
+    return EmittedModel(directory, module, c_file, fingerprint, time.perf_counter() - t0)
+
+
+def model_metadata(system: ExplicitSystem) -> dict:
+    """What every model's record says about it: name, fingerprint, states, parameters, output channels."""
+    return {
+        "name": system.name,
+        "fingerprint": system.fingerprint(),
+        "states": list(system.state_names),
+        "parameters": list(system.param_names),
+        "outputs": [o.info() for o in system.outputs],
+    }
 
 
 def _write_if_changed(path: Path, text: str) -> None:
@@ -196,67 +218,52 @@ def _write_if_changed(path: Path, text: str) -> None:
     tmp.replace(path)
 
 
-def compile_extension(pyx_file: Path, module: str, build_dir: Path) -> Path:
-    """Cythonize and compile ``pyx_file`` as extension ``module`` in ``build_dir``.
+def compile_library(c_file: Path, out: Path) -> Path:
+    """Compile the model file ``c_file`` alone into the shared library ``out``.
 
-    Returns the path of the built shared library.  Raises :class:`BuildError`
-    with the compiler output on failure.
+    Raises :class:`BuildError` with the compiler's output on failure.
     """
-    import numpy  # noqa: F401  (ensures the runtime dependency is present)
-    from Cython.Build import cythonize
-    from setuptools import Distribution, Extension
-
-    ext = Extension(
-        module,
-        sources=[str(pyx_file)],
-        include_dirs=[str(pyx_file.parent), str(RUNTIME_DIR)],
-        extra_compile_args=list(COMPILE_ARGS),
-        extra_link_args=list(LINK_ARGS),
-    )
-    log = io.StringIO()
+    cmd = [
+        *compiler(),
+        *COMPILE_ARGS,
+        "-fPIC",
+        "-shared",
+        f"-I{RUNTIME_DIR}",
+        str(c_file),
+        "-o",
+        str(out),
+        *LINK_ARGS,
+        "-lm",
+    ]
     try:
-        with redirect_stdout(log), redirect_stderr(log):
-            ext_modules = cythonize(
-                [ext], quiet=True, build_dir=str(build_dir / "cython"), language_level=3, force=True
-            )
-            dist = Distribution({"ext_modules": ext_modules, "script_args": ["build_ext"]})
-            cmd = dist.get_command_obj("build_ext")
-            cmd.build_lib = str(build_dir / "lib")
-            cmd.build_temp = str(build_dir / "tmp")
-            cmd.inplace = False
-            cmd.ensure_finalized()
-            cmd.run()
-            out = Path(cmd.get_ext_fullpath(module))
-    except BaseException as exc:  # report the compiler's output, then re-raise typed
-        if isinstance(exc, KeyboardInterrupt):
-            raise
-        raise BuildError(f"compiling {pyx_file} failed: {exc}\n{log.getvalue()}") from exc
-    if not out.exists():
-        raise BuildError(f"compiling {pyx_file} produced no module\n{log.getvalue()}")
+        run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    except OSError as exc:
+        raise BuildError(f"compiling {c_file} failed: cannot run {cmd[0]!r} ({exc}); set CC to a C compiler") from exc
+    if run.returncode != 0 or not out.exists():
+        raise BuildError(f"compiling {c_file} failed (exit {run.returncode}):\n{run.stderr}{run.stdout}")
     return out
 
 
-def load_extension(path: Path, module: str) -> ModuleType:
-    """Import a compiled extension from an explicit file path."""
-    loader = importlib.machinery.ExtensionFileLoader(module, str(path))
-    spec = importlib.util.spec_from_file_location(module, str(path), loader=loader)
-    if spec is None:
-        raise BuildError(f"cannot load {path}")
-    mod = importlib.util.module_from_spec(spec)
-    loader.exec_module(mod)
-    return mod
+def load_library(path: Path) -> Library:
+    """Load a compiled model library with the precompiled runtime."""
+    try:
+        from modelgen._runtime import Library
+    except ImportError as exc:
+        raise BuildError(
+            f"modelgen's precompiled runtime is not built ({exc}); run `make build` (pip install -e .)"
+        ) from exc
+    return Library(path)
 
 
 def cached_build(
     system: ExplicitSystem,
     *,
-    key_extra: str = "",
     chunk: int = DEFAULT_CHUNK,
     n_tables: tuple[int, int] | None = None,
     verbose: bool = False,
-) -> tuple[ModuleType, Path]:
-    """Compile ``system`` unless an identical build is cached; load and return it."""
-    key = build_key(system.fingerprint() + key_extra, chunk)
+) -> tuple[Library, Path]:
+    """Compile ``system`` unless an identical build is cached; load and return its library and cache entry."""
+    key = cache_key(f"system {system.fingerprint()} chunk={chunk}")
     return build_from_key(
         key,
         system.name,
@@ -275,10 +282,11 @@ MANIFEST = "MANIFEST"
 #: to a build running in another process.
 STALE_TEMP_SECONDS = 3600.0
 
-_EXT_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
+#: Suffix of a model library (a plain shared library, not a Python module).
+_LIB_SUFFIX = ".so"
 _ABSENT = "absent"
 
-_LOADED: dict[Path, ModuleType] = {}
+_LOADED: dict[Path, Library] = {}
 #: Shared libraries whose SHA-256 matched their manifest in this process,
 #: with the (device, inode, size, mtime) they had then: hashed once per path.
 _VERIFIED: dict[Path, tuple[int, int, int, int]] = {}
@@ -287,15 +295,15 @@ _NOTICES: set[str] = set()
 
 def build_from_key(
     key: str, name: str, emit: Callable[[Path, str], EmittedModel], verbose: bool = False
-) -> tuple[ModuleType, Path]:
-    """Load the cached module for ``key`` or create it with ``emit(dir, module)``.
+) -> tuple[Library, Path]:
+    """Load the cached model library for ``key`` or create it with ``emit(dir, module)``.
 
     Parameters
     ----------
     key : str
-        Cache key (hex digest) of everything the compiled module depends on.
+        Cache key (hex digest, :func:`cache_key`) of everything the library depends on.
     name : str
-        Model name (part of the module and entry names).
+        Model name (part of the library and entry names).
     emit : callable
         ``emit(directory, module)`` writes the sources into ``directory`` and
         returns their :class:`EmittedModel`.
@@ -304,8 +312,8 @@ def build_from_key(
 
     Returns
     -------
-    module : ModuleType
-        The loaded extension.
+    library : modelgen._runtime.Library
+        The loaded model library.
     entry : Path
         Its cache entry directory.
 
@@ -314,32 +322,32 @@ def build_from_key(
     An entry is used only when its manifest records ``key`` and the SHA-256
     of its shared library.  A damaged entry (no manifest, another key, a
     missing, truncated or overwritten library) is rebuilt with a one-line
-    notice on stderr, and so is, once, an entry whose module does not
-    import; when the rebuilt one does not import either, :class:`BuildError`
+    notice on stderr, and so is, once, an entry whose library does not
+    load; when the rebuilt one does not load either, :class:`BuildError`
     is raised.  A cache root that is not writable is replaced by
     :func:`fallback_cache_root` (with a notice).
     """
     module = f"_rsm_{name}_{key[:16]}"
-    so_name = module + _EXT_SUFFIX
+    so_name = module + _LIB_SUFFIX
     for root in (cache_root(), fallback_cache_root()):
         if root / module / so_name in _LOADED:
             return _LOADED[root / module / so_name], root / module
     entry = _usable_entry(key, module, emit, verbose)
     try:
-        mod = load_extension(entry / so_name, module)
-    except (ImportError, OSError) as exc:
-        _notice(f"modelgen: cache entry {entry} is damaged (its module does not load: {_one_line(exc)}); rebuilding")
+        lib = load_library(entry / so_name)
+    except OSError as exc:
+        _notice(f"modelgen: cache entry {entry} is damaged (its library does not load: {_one_line(exc)}); rebuilding")
         _remove_entry(entry)
         entry = _usable_entry(key, module, emit, verbose, avoid=entry)
         try:
-            mod = load_extension(entry / so_name, module)
-        except (ImportError, OSError) as again:
+            lib = load_library(entry / so_name)
+        except OSError as again:
             raise BuildError(
-                f"{entry / so_name}: the rebuilt module does not load either ({_one_line(again)}); "
+                f"{entry / so_name}: the rebuilt library does not load either ({_one_line(again)}); "
                 "check the C compiler and the Python installation"
             ) from again
-    _LOADED[entry / so_name] = mod
-    return mod, entry
+    _LOADED[entry / so_name] = lib
+    return lib, entry
 
 
 def _usable_entry(
@@ -377,7 +385,7 @@ def _entry_problem(entry: Path, key: str) -> str | None:
         return _ABSENT
     if not entry.is_dir():
         return "not a directory"
-    so = entry / f"{entry.name}{_EXT_SUFFIX}"
+    so = entry / f"{entry.name}{_LIB_SUFFIX}"
     try:
         lines = (entry / MANIFEST).read_text().splitlines()
     except FileNotFoundError:
@@ -418,10 +426,7 @@ def _build_entry(entry: Path, key: str, emit: Callable[[Path, str], EmittedModel
         if verbose:
             print(f"modelgen: compiling {module} into {entry}", file=sys.stderr)
         emitted = emit(tmp, module)
-        built = compile_extension(emitted.pyx_file, module, tmp / "build")
-        so = tmp / f"{module}{_EXT_SUFFIX}"
-        shutil.copy2(built, so)
-        shutil.rmtree(tmp / "build", ignore_errors=True)
+        so = compile_library(emitted.c_file, tmp / f"{module}{_LIB_SUFFIX}")
         _write_manifest(tmp, key, so)
         _install(tmp, entry, key)
     finally:
@@ -453,7 +458,7 @@ def _install(tmp: Path, entry: Path, key: str) -> None:
             if _entry_problem(entry, key) is None:
                 return
             raise BuildError(f"cannot move the new build into {entry}: {_one_line(exc)}") from exc
-    so = entry / f"{entry.name}{_EXT_SUFFIX}"
+    so = entry / f"{entry.name}{_LIB_SUFFIX}"
     st = so.stat()
     _VERIFIED[so] = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)  # hashed for the manifest just now
 

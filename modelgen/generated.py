@@ -2,23 +2,24 @@
 
 In: a topology spec (default: :data:`DEFAULT_SPEC`, the paper's vehicle).
 Out: the files of ``generated/`` — ``<name>_model.c`` (right-hand side,
-Jacobian, sparsity), ``<name>.pyx`` (Cython wrapper with the model's
-metadata), ``rt.h`` (the runtime), ``<name>.md`` (the equations document)
-and ``BUILD_KEY`` (what they were generated from, with their hashes).
+Jacobian, sparsity, output channels and the model's ABI record with its
+metadata: the one file a model is compiled from), ``<name>.md`` (the
+equations document) and ``BUILD_KEY`` (what they were generated from, with
+their hashes).
 
 ``generate`` skips all work when ``BUILD_KEY`` says the files are current;
 ``stale_files`` is the check behind ``modelgen check``.  ``compile_spec``
-gives the compiled module of any spec, cached by its ``structure_key`` (the
-spec without its numbers); ``runtime_values`` reads those numbers, which
-``railsim.vehicle`` puts into the module at every load.  (This module writes
-and compiles a spec's sources; ``railsim.vehicle`` loads the result.)
+gives the compiled library of any spec, cached by its ``structure_key`` (the
+spec without its numbers); the library holds no numbers: ``runtime_values``
+reads them from the spec, and ``railsim.vehicle`` gives them to the model
+at every load.  (This module writes and compiles a spec's sources;
+``railsim.vehicle`` loads the result.)
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import platform
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -44,20 +45,14 @@ class GenerateReport:
     name: str
 
 
-def _generator_digest(h) -> None:
-    """Feed ``h`` with what generated code depends on besides the spec: modelgen's sources, SymPy, Python."""
-    from importlib.metadata import version
-
-    for src in sorted(PACKAGE_DIR.glob("*.py")) + [PACKAGE_DIR / "runtime" / "rt.h"]:
-        h.update(src.name.encode() + b"\0" + src.read_bytes())
-    h.update(f"sympy={version('sympy')} python={platform.python_version_tuple()[:2]}".encode())
-
-
 def generation_key(spec_path: Path) -> str:
-    """Hash of everything generated code depends on: spec, modelgen sources, SymPy, Python."""
+    """What ``generated/`` was made from (recorded in ``BUILD_KEY``): the spec's bytes and the code
+    generator (:func:`modelgen.build.generator_digest`)."""
+    from modelgen.build import generator_digest
+
     h = hashlib.sha256()
     h.update(Path(spec_path).read_bytes())
-    _generator_digest(h)
+    generator_digest(h)
     return h.hexdigest()
 
 
@@ -136,21 +131,17 @@ def _structure(raw: dict) -> dict:
 
 
 def structure_key(spec_path: Path | SpecSource) -> str:
-    """Cache key of the compiled module of a spec: its structure, modelgen, the compiler and the tools.
+    """Cache key (:func:`modelgen.build.cache_key`) of the compiled library of a spec: its structure.
 
     Everything but the runtime inputs (parameter values, piecewise-linear
     characteristics, descriptions) enters the key, so a spec whose numbers
-    alone changed reuses the compiled module: ``modelgen build`` and
+    alone changed reuses the compiled library: ``modelgen build`` and
     ``railsim.load_vehicle(spec=...)`` share it.  Needs neither SymPy nor
     the derivation (a few milliseconds).
     """
-    from modelgen.build import COMPILE_ARGS, tool_versions
+    from modelgen.build import cache_key
 
-    h = hashlib.sha256(b"spec-structure\0")
-    h.update(json.dumps(_structure(SpecSource.read(spec_path).raw), sort_keys=True).encode())
-    _generator_digest(h)
-    h.update(" ".join(COMPILE_ARGS).encode() + tool_versions().encode())
-    return h.hexdigest()
+    return cache_key("spec " + json.dumps(_structure(SpecSource.read(spec_path).raw), sort_keys=True))
 
 
 def runtime_values(spec_path: Path | SpecSource) -> dict:
@@ -192,7 +183,7 @@ def runtime_values(spec_path: Path | SpecSource) -> dict:
 
 
 def compile_spec(spec_path: Path | SpecSource, out_dir: Path | None = None, verbose: bool = False):
-    """The compiled module of a spec, from the cache (key :func:`structure_key`) or built now.
+    """The compiled library of a spec, from the cache (key :func:`structure_key`) or built now.
 
     Parameters
     ----------
@@ -206,10 +197,9 @@ def compile_spec(spec_path: Path | SpecSource, out_dir: Path | None = None, verb
 
     Returns
     -------
-    ModuleType
-        The loaded extension.  Its parameter values are those of the spec
-        that first built it: read the runtime inputs with
-        :func:`runtime_values`.
+    modelgen._runtime.Library
+        The loaded library.  It holds the spec's structure, no numbers: read
+        the runtime inputs with :func:`runtime_values`.
     """
     from modelgen.build import EmittedModel, build_from_key
 
@@ -218,11 +208,9 @@ def compile_spec(spec_path: Path | SpecSource, out_dir: Path | None = None, verb
 
     def emit(directory: Path, module: str) -> EmittedModel:
         if out_dir is not None and not _generated_problem(Path(out_dir), spec_path)[0]:
-            src = Path(out_dir)
-            shutil.copy2(src / f"{name}_model.c", directory / f"{name}_model.c")
-            shutil.copy2(src / "rt.h", directory / "rt.h")
-            shutil.copy2(src / f"{name}.pyx", directory / f"{module}.pyx")
-            return EmittedModel(directory, module, directory / f"{name}_model.c", directory / f"{module}.pyx", "", 0.0)
+            c_file = directory / f"{name}_model.c"
+            shutil.copy2(Path(out_dir) / c_file.name, c_file)
+            return EmittedModel(directory, module, c_file, "", 0.0)
         from modelgen.derive import derive
         from modelgen.spec import load_spec
 
@@ -261,48 +249,33 @@ def state_info(spec) -> list[dict]:
 
 
 def metadata(spec, system) -> dict:
-    """The model's metadata stored in the compiled module (no SymPy needed to read)."""
+    """What the compiled library says about a derived vehicle besides what every model says
+    (:func:`modelgen.build.model_metadata`): the roles of the states, the runtime tables by slot, the
+    contact channels and the wheelsets.
+
+    Structure only: the numbers, units and descriptions are the spec's runtime inputs
+    (:func:`runtime_values`), given at every load, so that specs differing only in them share a library.
+    """
     info = state_info(spec)
     if [i["name"] for i in info] != system.state_names:
         raise AssertionError("state_info does not follow the derivation's state order")
+    if list(spec.parameters) != system.param_names:
+        raise AssertionError("the spec's parameters are not in the derivation's parameter order")
     return {
-        "name": spec.name,
-        "title": spec.title,
-        "spec": spec.path.name,
-        "fingerprint": system.fingerprint(),
-        "states": system.state_names,
         "state_info": info,
-        "outputs": [o.info() for o in system.outputs],
-        "parameters": [
-            {"name": p.name, "value": p.value, "unit": p.unit, "description": p.description, "source": p.source}
-            for p in spec.parameters.values()
-        ],
-        "tables": [
-            {
-                "name": t.name,
-                "kind": t.kind,
-                "slot": t.slot,
-                "x": list(t.x),
-                "y": list(t.y),
-                "x_unit": t.x_unit,
-                "y_unit": t.y_unit,
-                "description": t.description,
-                "source": t.source,
-            }
-            for t in spec.tables.values()
-        ],
+        "tables": [{"name": t.name, "kind": t.kind, "slot": t.slot} for t in spec.tables.values()],
         "contact_channels": list(CONTACT_CHANNELS),
         "wheelsets": [el.fields["wheelset"] for el in spec.elements if el.kind == "wheel_rail_contact"],
     }
 
 
 def _emit_vehicle(spec, system, directory: Path, module: str):
-    """Write the C file, the Cython wrapper (with the metadata) and rt.h of a derived vehicle into ``directory``."""
+    """Write the C file of a derived vehicle (with its metadata) into ``directory``."""
     from modelgen.build import emit_sources
 
-    meta = metadata(spec, system)
-    units = {i["name"]: i["unit"] for i in meta["state_info"]}
-    units.update({q["name"]: q["unit"] for q in meta["parameters"]})
+    info = state_info(spec)
+    units = {i["name"]: i["unit"] for i in info}
+    units.update({p.name: p.unit for p in spec.parameters.values()})
     n_cubic = sum(1 for t in spec.tables.values() if t.kind == "contact")
     n_pwl = sum(1 for t in spec.tables.values() if t.kind == "pwl")
     return emit_sources(
@@ -310,7 +283,7 @@ def _emit_vehicle(spec, system, directory: Path, module: str):
         directory,
         module,
         n_tables=(n_cubic, n_pwl),
-        metadata=json.dumps(meta, indent=None, sort_keys=True),
+        metadata=metadata(spec, system),
         header=f"/* Model {spec.name!s} from {spec.path.name}; fingerprint {system.fingerprint()} */",
         units=units,
     )
@@ -332,33 +305,79 @@ def render(spec_path: Path = DEFAULT_SPEC) -> tuple[dict[str, str], str]:
     return files, system.fingerprint()
 
 
+def _model_name(files) -> str:
+    """The model name of a set of generated file names (the one ``<name>_model.c``)."""
+    return next(n[: -len("_model.c")] for n in files if n.endswith("_model.c"))
+
+
 def _key_text(key: str, files: dict[str, str], fingerprint: str, spec_path: Path) -> str:
-    name = next(n[: -len(".pyx")] for n in files if n.endswith(".pyx"))
     spec_digest = hashlib.sha256(Path(spec_path).read_bytes()).hexdigest()
-    lines = [f"key {key}", f"fingerprint {fingerprint}", f"name {name}", f"spec {Path(spec_path).name} {spec_digest}"]
+    lines = [
+        f"key {key}",
+        f"fingerprint {fingerprint}",
+        f"name {_model_name(files)}",
+        f"spec {Path(spec_path).name} {spec_digest}",
+    ]
     lines += [f"file {name} {hashlib.sha256(text.encode()).hexdigest()}" for name, text in sorted(files.items())]
     return "\n".join(lines) + "\n"
 
 
-def _current(out_dir: Path, key: str) -> tuple[bool, str, str]:
-    """Whether ``out_dir`` holds the files of ``key`` untouched; their fingerprint and model name."""
-    kf = out_dir / KEY_FILE
-    if not kf.exists():
-        return False, "", ""
-    lines = kf.read_text().splitlines()
-    if not lines or lines[0] != f"key {key}":
-        return False, "", ""
-    info = {"fingerprint": "", "name": ""}
-    for ln in lines[1:]:
-        kind, *rest = ln.split()
-        if kind in info:
-            info[kind] = rest[0]
-        elif kind == "file":
-            fname, digest = rest
-            p = out_dir / fname
-            if not p.exists() or hashlib.sha256(p.read_bytes()).hexdigest() != digest:
-                return False, "", ""
-    return True, info["fingerprint"], info["name"]
+@dataclass(frozen=True)
+class KeyFile:
+    """``BUILD_KEY`` of a generated directory, read: what it was made from and the SHA-256 of each file."""
+
+    key: str
+    fingerprint: str
+    name: str
+    spec: tuple[str, str] | None  # (file name, SHA-256) of the spec
+    files: tuple[tuple[str, str], ...]  # (file name, SHA-256)
+
+    def changed_file(self, out_dir: Path) -> str:
+        """The first listed file of ``out_dir`` that is missing, unreadable or edited ("" when none)."""
+        for name, digest in self.files:
+            path = out_dir / name
+            try:
+                data = path.read_bytes()
+            except FileNotFoundError:
+                return f"{path} is missing"
+            except OSError as exc:
+                return f"{path} cannot be read ({exc.strerror or exc})"
+            if hashlib.sha256(data).hexdigest() != digest:
+                return f"{path} differs from what was generated (edited by hand?)"
+        return ""
+
+
+def read_key_file(out_dir: Path) -> tuple[KeyFile | None, str]:
+    """``BUILD_KEY`` of ``out_dir`` and "", or None and what is wrong with it (the one parser of the file)."""
+    kf = Path(out_dir) / KEY_FILE
+    try:
+        lines = kf.read_text().splitlines()
+    except FileNotFoundError:
+        return None, f"{kf} is missing"
+    except (OSError, UnicodeDecodeError) as exc:
+        return None, f"{kf} is unreadable ({exc})"
+    fields = {"key": "", "fingerprint": "", "name": ""}
+    spec: tuple[str, str] | None = None
+    files: list[tuple[str, str]] = []
+    for line in lines:
+        parts = line.split()
+        if len(parts) == 2 and parts[0] in fields:
+            fields[parts[0]] = parts[1]
+        elif len(parts) == 3 and parts[0] == "spec":
+            spec = (parts[1], parts[2])
+        elif len(parts) == 3 and parts[0] == "file":
+            files.append((parts[1], parts[2]))
+    if not fields["fingerprint"] or not files:
+        return None, f"{kf} is incomplete (no fingerprint or no files)"
+    return KeyFile(fields["key"], fields["fingerprint"], fields["name"], spec, tuple(files)), ""
+
+
+def _current(out_dir: Path, key: str) -> KeyFile | None:
+    """``BUILD_KEY`` of ``out_dir`` when the directory holds the untouched files of ``key``, else None."""
+    kf, _ = read_key_file(out_dir)
+    if kf is None or kf.key != key or kf.changed_file(out_dir):
+        return None
+    return kf
 
 
 def check_generated(out_dir: Path = DEFAULT_OUT, spec_path: Path = DEFAULT_SPEC) -> str:
@@ -398,29 +417,12 @@ def check_generated(out_dir: Path = DEFAULT_OUT, spec_path: Path = DEFAULT_SPEC)
 
 def _generated_problem(out_dir: Path, spec_path: Path) -> tuple[str, str]:
     """What makes ``out_dir`` stale for ``spec_path`` ("" when nothing) and its recorded fingerprint."""
-    kf = out_dir / KEY_FILE
-    try:
-        lines = kf.read_text().splitlines()
-    except FileNotFoundError:
-        return f"{kf} is missing", ""
-    except (OSError, UnicodeDecodeError) as exc:
-        return f"{kf} is unreadable ({exc})", ""
-    fingerprint = ""
-    spec_line: list[str] | None = None
-    files: list[list[str]] = []
-    for line in lines:
-        parts = line.split()
-        if len(parts) == 2 and parts[0] == "fingerprint":
-            fingerprint = parts[1]
-        elif len(parts) == 3 and parts[0] == "spec":
-            spec_line = parts[1:]
-        elif len(parts) == 3 and parts[0] == "file":
-            files.append(parts[1:])
-    if not fingerprint or not files:
-        return f"{kf} is incomplete (no fingerprint or no files)", ""
-    if spec_line is None:
-        return f"{kf} does not record the spec's SHA-256 (written by an older modelgen)", ""
-    spec_name, spec_digest = spec_line
+    kf, problem = read_key_file(out_dir)
+    if kf is None:
+        return problem, ""
+    if kf.spec is None:
+        return f"{out_dir / KEY_FILE} does not record the spec's SHA-256", ""
+    spec_name, spec_digest = kf.spec
     if spec_name != spec_path.name:
         return f"{out_dir} was generated from {spec_name}, not {spec_path.name}", ""
     try:
@@ -429,30 +431,26 @@ def _generated_problem(out_dir: Path, spec_path: Path) -> tuple[str, str]:
         return f"{spec_path} cannot be read ({exc.strerror or exc})", ""
     if hashlib.sha256(spec_bytes).hexdigest() != spec_digest:
         return f"{spec_path} has changed since {out_dir} was generated from it", ""
-    for name, digest in files:
-        path = out_dir / name
-        try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            return f"{path} is missing", ""
-        except OSError as exc:
-            return f"{path} cannot be read ({exc.strerror or exc})", ""
-        if hashlib.sha256(data).hexdigest() != digest:
-            return f"{path} differs from what was generated (edited by hand?)", ""
-    return "", fingerprint
+    changed = kf.changed_file(out_dir)
+    return (changed, "") if changed else ("", kf.fingerprint)
 
 
 def generate(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, force: bool = False) -> GenerateReport:
-    """Write the generated files of ``spec_path`` into ``out_dir`` (skipped when current)."""
+    """Write the generated files of ``spec_path`` into ``out_dir`` (skipped when current).
+
+    Files that the previous ``BUILD_KEY`` listed and that are no longer
+    generated are removed.
+    """
     import time
 
     t0 = time.perf_counter()
     spec_path, out_dir = Path(spec_path), Path(out_dir)
     key = generation_key(spec_path)
-    ok, fingerprint, name = _current(out_dir, key)
-    if ok and not force:
-        names = sorted(p.name for p in out_dir.iterdir() if p.is_file())
-        return GenerateReport(out_dir, names, True, time.perf_counter() - t0, fingerprint, name)
+    current = _current(out_dir, key)
+    if current is not None and not force:
+        names = sorted([*(n for n, _ in current.files), KEY_FILE])
+        return GenerateReport(out_dir, names, True, time.perf_counter() - t0, current.fingerprint, current.name)
+    previous, _ = read_key_file(out_dir)
     files, fingerprint = render(spec_path)
     out_dir.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".generated-", dir=out_dir.parent))
@@ -464,8 +462,12 @@ def generate(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, for
             (staging / name).replace(out_dir / name)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    name = next(n[: -len(".pyx")] for n in files if n.endswith(".pyx"))
-    return GenerateReport(out_dir, sorted([*files, KEY_FILE]), False, time.perf_counter() - t0, fingerprint, name)
+    for name, _ in previous.files if previous is not None else ():
+        if name not in files and "/" not in name:
+            (out_dir / name).unlink(missing_ok=True)
+    return GenerateReport(
+        out_dir, sorted([*files, KEY_FILE]), False, time.perf_counter() - t0, fingerprint, _model_name(files)
+    )
 
 
 def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, full: bool = False) -> list[str]:
@@ -476,7 +478,7 @@ def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, 
     """
     spec_path, out_dir = Path(spec_path), Path(out_dir)
     key = generation_key(spec_path)
-    if not full and _current(out_dir, key)[0]:
+    if not full and _current(out_dir, key) is not None:
         return []
     files, fingerprint = render(spec_path)
     stale = [n for n, text in files.items() if not (out_dir / n).exists() or (out_dir / n).read_text() != text]
@@ -489,37 +491,16 @@ def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, 
 def compile_generated(
     out_dir: Path = DEFAULT_OUT, name: str = "paper_vehicle", verbose: bool = False, spec_path: Path = DEFAULT_SPEC
 ):
-    """Compile the generated sources of ``out_dir`` into the cache; return the loaded module.
+    """Compile the generated sources of ``out_dir`` into the cache; return the loaded library.
 
-    Needs Cython and a C compiler but not SymPy.  When ``out_dir`` is current
-    for ``spec_path`` the cache key is the spec's :func:`structure_key` (the
-    one ``load_vehicle(spec=...)`` uses); otherwise the hash of the generated
-    text, the compiler flags and the tool versions.
+    Needs a C compiler but not SymPy.  ``out_dir`` must be current for
+    ``spec_path`` (else :class:`modelgen.build.StaleModelError`); the cache key
+    is the spec's :func:`structure_key`, the one ``load_vehicle(spec=...)``
+    uses.
     """
-    from modelgen.build import COMPILE_ARGS, EmittedModel, build_from_key, tool_versions
-
     out_dir = Path(out_dir)
-    if Path(spec_path).is_file() and not _generated_problem(out_dir, Path(spec_path))[0]:
-        source = SpecSource.read(spec_path)
-        if source.name == name:
-            return compile_spec(source, out_dir, verbose=verbose)
-    c_file = out_dir / f"{name}_model.c"
-    pyx = out_dir / f"{name}.pyx"
-    rt = out_dir / "rt.h"
-    for p in (c_file, pyx, rt):
-        if not p.exists():
-            raise FileNotFoundError(f"{p}: missing; run `modelgen build` first")
-    h = hashlib.sha256()
-    for p in (c_file, pyx, rt):
-        h.update(p.read_bytes())
-    h.update(" ".join(COMPILE_ARGS).encode() + tool_versions().encode())
-    key = h.hexdigest()
-
-    def emit(directory: Path, module: str) -> EmittedModel:
-        shutil.copy2(c_file, directory / c_file.name)
-        shutil.copy2(rt, directory / "rt.h")
-        target = directory / f"{module}.pyx"
-        shutil.copy2(pyx, target)
-        return EmittedModel(directory, module, directory / c_file.name, target, "", 0.0)
-
-    return build_from_key(key, name, emit, verbose=verbose)[0]
+    check_generated(out_dir, Path(spec_path))
+    source = SpecSource.read(spec_path)
+    if source.name != name:
+        raise ValueError(f"{spec_path} is the spec of model {source.name!r}, not {name!r}")
+    return compile_spec(source, out_dir, verbose=verbose)

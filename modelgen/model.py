@@ -1,6 +1,6 @@
 """The Python face of a compiled model: names, parameters, RHS, Jacobian.
 
-In: a loaded extension module produced by :mod:`modelgen.build`.
+In: a loaded model library produced by :mod:`modelgen.build`.
 Out: :class:`CompiledODE` with ``state_names``, ``param_names``, ``params``
 (the model's parameter values, read only), ``p`` (the same as a vector),
 ``rhs(t, x, p=None)`` and ``jacobian(t, x, p=None)``.  Parameters are inputs,
@@ -12,11 +12,13 @@ shares the compiled code and its tables: no rebuild, no copy of them).
 from __future__ import annotations
 
 import copy
-import json
 from collections.abc import Iterator, Mapping
-from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from modelgen._runtime import Library
 
 
 class Parameters(Mapping[str, float]):
@@ -68,40 +70,35 @@ class CompiledODE:
 
     Parameters
     ----------
-    extension : module
-        The loaded extension (from :func:`modelgen.build.cached_build`).
+    library : modelgen._runtime.Library
+        The loaded model library (from :func:`modelgen.build.cached_build`);
+        its metadata gives the names, units and roles.
     defaults : mapping of str to float, optional
         Initial parameter values (others start at 0).
     """
 
-    def __init__(self, extension: ModuleType, defaults: Mapping[str, float] | None = None) -> None:
-        self._ext = extension
-        self.core = extension.CompiledModel()
-        self.name: str = extension.NAME
-        self.fingerprint: str = extension.FINGERPRINT
-        self.state_names: list[str] = list(extension.STATE_NAMES)
-        self.param_names: list[str] = list(extension.PARAM_NAMES)
+    def __init__(self, library: Library, defaults: Mapping[str, float] | None = None) -> None:
+        self.library = library
+        self.core = library.new()
+        meta = library.metadata
+        self.name: str = meta["name"]
+        self.fingerprint: str = meta["fingerprint"]
+        self.state_names: list[str] = list(meta["states"])
+        self.param_names: list[str] = list(meta["parameters"])
         self._param_index = {n: i for i, n in enumerate(self.param_names)}
         self._set_vector(self._overridden(np.zeros(len(self.param_names)), defaults or {}))
         self._state_index = {n: i for i, n in enumerate(self.state_names)}
         #: Role of every state (name, kind, body, dof, unit, spin) from the derivation (see
         #: :func:`modelgen.generated.state_info`); a model without it (``build_ode``) has kind ``state``.
-        meta = json.loads(getattr(extension, "METADATA_JSON", "") or "{}")
         self.state_info: list[dict] = meta.get("state_info") or [
             {"name": n, "kind": "state", "body": "", "dof": "", "unit": "", "spin": False} for n in self.state_names
         ]
-        #: Output channels of the generated ``outputs`` function (names, SI units, descriptions).
-        self.output_names: list[str] = list(getattr(extension, "OUTPUT_NAMES", ()))
-        self.output_units: list[str] = list(getattr(extension, "OUTPUT_UNITS", ()))
-        self.output_descriptions: list[str] = list(getattr(extension, "OUTPUT_DESCRIPTIONS", ()))
-        #: Per output channel: name, unit, description, quantity, body, side and element (see
-        #: :class:`modelgen.system.OutputChannel`); quantity "" where the module does not say.
-        self.output_info: list[dict] = meta.get("outputs") or []
-        if [o.get("name") for o in self.output_info] != self.output_names:
-            self.output_info = [
-                {"name": n, "unit": u, "description": d, "quantity": "", "body": "", "side": "", "element": ""}
-                for n, u, d in zip(self.output_names, self.output_units, self.output_descriptions)
-            ]
+        #: Per output channel of the generated ``outputs`` function: name, SI unit, description, quantity,
+        #: body, side and element (see :class:`modelgen.system.OutputChannel`).
+        self.output_info: list[dict] = [dict(o) for o in meta["outputs"]]
+        self.output_names: list[str] = [o["name"] for o in self.output_info]
+        self.output_units: list[str] = [o["unit"] for o in self.output_info]
+        self.output_descriptions: list[str] = [o["description"] for o in self.output_info]
 
     # -- parameters: inputs, not state ------------------------------------------
     def _set_vector(self, vector: np.ndarray) -> None:
@@ -189,7 +186,7 @@ class CompiledODE:
         """Structural sparsity of the Jacobian as a ``scipy.sparse.csc_matrix`` of ones."""
         from scipy.sparse import csc_matrix
 
-        indptr, indices = self._ext.jacobian_sparsity()
+        indptr, indices = self.library.jacobian_sparsity()
         data = np.ones(len(indices))
         return csc_matrix((data, indices, indptr), shape=(self.n_states, self.n_states))
 

@@ -186,5 +186,5 @@ def build_ode(
             raise ExpressionError(f"unknown symbol(s) {', '.join(unknown)}", where=rhs_where)
         exprs.append(e)
     system = ExplicitSystem(name=name, states=state_syms, params=param_syms, rhs=exprs, time=t)
-    ext, _ = cached_build(system, verbose=verbose)
-    return CompiledODE(ext, defaults)
+    library, _ = cached_build(system, verbose=verbose)
+    return CompiledODE(library, defaults)

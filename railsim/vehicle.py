@@ -1,9 +1,9 @@
 """The paper's vehicle as a compiled model with its runtime inputs.
 
-In: the compiled vehicle module (installed as ``railsim._paper_vehicle``,
-or compiled on demand from ``generated/`` when that was regenerated, or
-built from a user's spec), parameter overrides, an aerodynamic mode and a
-contact table.
+In: the compiled vehicle library (installed beside this module as
+``_paper_vehicle.model.so``, or compiled on demand from ``generated/`` when
+that was regenerated, or built from a user's spec), the spec's runtime
+values, parameter overrides, an aerodynamic mode and a contact table.
 Out: :class:`VehicleModel` — a :class:`modelgen.model.CompiledODE` whose
 parameters carry units and sources (Appendix B and the documented
 defaults) and whose runtime tables (dampers, bump stops, wheel–rail
@@ -16,7 +16,6 @@ import copy
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,11 +26,14 @@ from railsim.contact.tables import ContactTable, conical_table
 from railsim.output_channels import OUTPUT_FIELDS
 
 if TYPE_CHECKING:
+    from modelgen._runtime import Library
     from modelgen.generated import SpecSource
 
 AERO_MODES = {"none": (0.0, 0.0), "steady": (1.0, 0.0), "unsteady": (1.0, 1.0)}
 REPO_GENERATED = Path(__file__).resolve().parents[1] / "generated"
 VEHICLE_NAME = "paper_vehicle"
+#: The shipped vehicle's library, compiled from ``generated/`` when the package is built (see setup.py).
+INSTALLED_LIBRARY = Path(__file__).resolve().parent / "_paper_vehicle.model.so"
 
 
 class VehicleModel(CompiledODE):
@@ -48,12 +50,10 @@ class VehicleModel(CompiledODE):
         Aerodynamic mode: ``none``, ``steady`` or ``unsteady``.
     """
 
-    def __init__(self, extension: ModuleType, values: Mapping | None = None) -> None:
-        self.metadata: dict = json.loads(extension.METADATA_JSON)
-        if values is not None:
-            _apply_runtime_values(self.metadata, values)
+    def __init__(self, library: Library, values: Mapping) -> None:
+        self.metadata: dict = _with_runtime_values(library.metadata, values)
         defaults = {p["name"]: p["value"] for p in self.metadata["parameters"]}
-        super().__init__(extension, defaults)
+        super().__init__(library, defaults)
         self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
         self._install_pwl()
         self.contact_table: ContactTable | None = None
@@ -73,7 +73,7 @@ class VehicleModel(CompiledODE):
         """A new vehicle with another contact table (a new compiled object with its tables; this one unchanged);
         N_0 follows the table's load."""
         other = copy.copy(self)
-        other.core = self._ext.CompiledModel()
+        other.core = self.library.new()
         other._install_pwl()
         other._install_contact(table)
         return other
@@ -149,12 +149,12 @@ def _generated_fingerprint(directory: Path, spec_path: Path | None = None) -> st
     return check_generated(directory, DEFAULT_SPEC if spec_path is None else spec_path)
 
 
-def vehicle_extension(spec: str | Path | SpecSource | None = None, verbose: bool = False) -> ModuleType:
-    """The compiled vehicle module, never stale.
+def vehicle_library(spec: str | Path | SpecSource | None = None, verbose: bool = False) -> Library:
+    """The compiled vehicle library, never stale.
 
-    Without ``spec``: the installed ``railsim._paper_vehicle`` when it matches
-    ``generated/`` (or when there is no ``generated/``, as in an installed
-    wheel); otherwise ``generated/`` is compiled into the cache.  A
+    Without ``spec``: the installed library (:data:`INSTALLED_LIBRARY`) when
+    it matches ``generated/`` (or when there is no ``generated/``, as in an
+    installed wheel); otherwise ``generated/`` is compiled into the cache.  A
     ``generated/`` whose files or spec (paper.toml) changed after generation
     raises :class:`modelgen.build.StaleModelError` ("run `make generate`")
     instead of loading stale code.  With ``spec`` (a TOML path, or a spec
@@ -166,17 +166,33 @@ def vehicle_extension(spec: str | Path | SpecSource | None = None, verbose: bool
 
         return compile_spec(SpecSource.read(spec), verbose=verbose)
     wanted = _generated_fingerprint(REPO_GENERATED)
-    try:
-        from railsim import _paper_vehicle as installed  # type: ignore[attr-defined]
-    except ImportError:
-        installed = None
-    if installed is not None and (wanted is None or installed.FINGERPRINT == wanted):
+    installed = _installed_library()
+    if installed is not None and (wanted is None or installed.metadata["fingerprint"] == wanted):
         return installed
     if wanted is None:
         raise ImportError("the compiled vehicle is not installed and generated/ is missing: run `make build`")
     from modelgen.generated import compile_generated
 
     return compile_generated(REPO_GENERATED, VEHICLE_NAME, verbose=verbose, spec_path=_default_spec())
+
+
+_INSTALLED: dict[Path, Library] = {}
+
+
+def _installed_library() -> Library | None:
+    """The library built with the package (loaded once), or None when there is none or it does not load."""
+    if INSTALLED_LIBRARY in _INSTALLED:
+        return _INSTALLED[INSTALLED_LIBRARY]
+    if not INSTALLED_LIBRARY.is_file():
+        return None
+    from modelgen.build import load_library
+
+    try:
+        library = load_library(INSTALLED_LIBRARY)
+    except OSError:
+        return None  # damaged or of another ABI: generated/ is compiled into the cache instead
+    _INSTALLED[INSTALLED_LIBRARY] = library
+    return library
 
 
 def _default_spec() -> Path:
@@ -186,32 +202,41 @@ def _default_spec() -> Path:
     return DEFAULT_SPEC
 
 
-def _apply_runtime_values(meta: dict, values: Mapping) -> None:
-    """Put a spec's runtime inputs (:func:`modelgen.generated.runtime_values`) into a module's metadata, checked.
+def _with_runtime_values(compiled: dict, values: Mapping) -> dict:
+    """The metadata of a vehicle: its library's (structure) with the spec's runtime inputs, checked.
 
-    The compiled module holds the numbers of the spec that first built it; a
-    spec whose numbers alone changed shares that module, so the numbers and
-    characteristics always come from the spec being loaded.
+    ``values`` are :func:`modelgen.generated.runtime_values` of the spec being
+    loaded: the library holds no numbers (specs differing only in them share
+    it), so parameter values, units, descriptions and the piecewise-linear
+    characteristics always come from the spec.
     """
     from railsim.errors import InputError
     from railsim.parameters import check_parameter
 
-    spec = values.get("spec") or meta.get("spec", "spec")
-    meta["spec"] = spec
+    meta = json.loads(json.dumps(compiled))  # a deep copy: the library's metadata is shared
+    spec = values.get("spec") or "spec"
     given = {p["name"]: p for p in values["parameters"]}
-    if sorted(given) != sorted(p["name"] for p in meta["parameters"]):
-        raise InputError(f"{spec}: its parameters do not match the compiled module's (rebuild with modelgen build)")
-    for p in meta["parameters"]:
-        v = given[p["name"]]
+    if sorted(given) != sorted(meta["parameters"]):
+        raise InputError(f"{spec}: its parameters do not match the compiled model's (rebuild with modelgen build)")
+    parameters = []
+    for name in meta["parameters"]:
+        v = given[name]
         value = v["value"]
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"{spec}: parameter {p['name']!r}, field 'value': must be a finite number, got {value!r}")
-        check_parameter(p["name"], float(value), "" if v["signed"] else v["unit"], where=f"{spec}: parameter")
-        p.update(value=float(value), unit=v["unit"], description=v["description"], source=v["source"])
+            raise InputError(f"{spec}: parameter {name!r}, field 'value': must be a finite number, got {value!r}")
+        check_parameter(name, float(value), "" if v["signed"] else v["unit"], where=f"{spec}: parameter")
+        parameters.append(
+            {"name": name, "value": float(value), **{k: v[k] for k in ("unit", "description", "source")}}
+        )
+    meta["parameters"] = parameters
     for t in meta["tables"]:
-        if t["kind"] == "pwl" and t["name"] in values["tables"]:
+        t.update(x=[], y=[], x_unit="", y_unit="", description="", source="")
+        if t["kind"] == "pwl":
+            if t["name"] not in values["tables"]:
+                raise InputError(f"{spec}: table {t['name']!r} is missing (rebuild with modelgen build)")
             t.update(values["tables"][t["name"]])
-    meta["title"] = values.get("title", meta.get("title", ""))
+    meta.update(spec=spec, title=values.get("title", ""), description=values.get("description", ""))
+    return meta
 
 
 def load_vehicle(
@@ -251,10 +276,10 @@ def load_vehicle(
     from modelgen.generated import SpecSource, runtime_values
 
     if spec is None:
-        model = VehicleModel(vehicle_extension(), runtime_values(_default_spec()))
+        model = VehicleModel(vehicle_library(), runtime_values(_default_spec()))
     else:
         source = SpecSource.read(spec)  # read once: the structure key and the runtime values come from it
-        model = VehicleModel(vehicle_extension(source), runtime_values(source))
+        model = VehicleModel(vehicle_library(source), runtime_values(source))
     model = model.with_aero(aero).with_params({**dict(params or {}), **overrides})
     model._install_contact(resolve_contact(contact, model, track))  # the new model's own, still being made
     return model

@@ -66,12 +66,12 @@ def test_unchanged_system_is_not_recompiled_and_edited_one_is(build_cache):
     def no_compile(*args, **kwargs):
         raise AssertionError("an unchanged system was compiled again")
 
-    real = build.compile_extension
-    build.compile_extension = no_compile
+    real = build.compile_library
+    build.compile_library = no_compile
     try:
         again = modelgen.build_ode("cache_probe", ["x"], ["-a*x"], {"a": 1.0})
     finally:
-        build.compile_extension = real
+        build.compile_library = real
     assert {p for p in build_cache.iterdir()} == before
     edited = modelgen.build_ode("cache_probe", ["x"], ["-a*x^3"], {"a": 1.0})
     assert len({p for p in build_cache.iterdir()} - before) == 1

@@ -1,11 +1,11 @@
 """The compiled-model cache never loads a damaged entry, and generated/ is never loaded stale.
 
 Cache entries are damaged by hand (truncated, garbage or missing shared
-library, another key in the manifest, a module that does not import) and
+library, another key in the manifest, a library that does not load) and
 must be rebuilt with a one-line notice; a killed build's temporary
 directory is cleaned; a read-only cache falls back to a per-user one.
 Loading a damaged library could crash the interpreter, so those cases run
-in a subprocess.  Only one small model is really compiled (about 30 s); the
+in a subprocess.  Only one small model is really compiled (under a second); the
 rebuilds of most tests "compile" by copying that build (``fake_compile``).
 """
 
@@ -41,20 +41,19 @@ import modelgen, modelgen.build
 
 prebuilt = os.environ.get("TEST_PREBUILT")
 if prebuilt:
-    def compile_extension(pyx_file, module, build_dir):
+    def compile_library(c_file, out):
         print("compiled")
-        build_dir.mkdir(parents=True, exist_ok=True)
-        return Path(shutil.copy2(prebuilt, build_dir / Path(prebuilt).name))
+        return Path(shutil.copy2(prebuilt, out))
 
-    modelgen.build.compile_extension = compile_extension
+    modelgen.build.compile_library = compile_library
 else:
-    real = modelgen.build.compile_extension
+    real = modelgen.build.compile_library
 
-    def compile_extension(pyx_file, module, build_dir):
+    def compile_library(c_file, out):
         print("compiled")
-        return real(pyx_file, module, build_dir)
+        return real(c_file, out)
 
-    modelgen.build.compile_extension = compile_extension
+    modelgen.build.compile_library = compile_library
 model = modelgen.build_ode(*{MODEL!r})
 assert model.rhs(0.0, np.array([2.0]))[0] == -2.0
 print("loaded")
@@ -77,7 +76,7 @@ def entry_of(root: Path) -> Path:
 
 
 def library(entry: Path) -> Path:
-    return entry / f"{entry.name}{build._EXT_SUFFIX}"
+    return entry / f"{entry.name}{build._LIB_SUFFIX}"
 
 
 def assert_valid(entry: Path) -> None:
@@ -120,12 +119,11 @@ def fake_compile(prebuilt, monkeypatch) -> list[str]:
     """Rebuilds copy the real build instead of compiling; the list collects the compiled modules."""
     compiled: list[str] = []
 
-    def compile_extension(pyx_file: Path, module: str, build_dir: Path) -> Path:
-        compiled.append(module)
-        build_dir.mkdir(parents=True, exist_ok=True)
-        return Path(shutil.copy2(prebuilt, build_dir / prebuilt.name))
+    def compile_library(c_file: Path, out: Path) -> Path:
+        compiled.append(out.stem)
+        return Path(shutil.copy2(prebuilt, out))
 
-    monkeypatch.setattr(build, "compile_extension", compile_extension)
+    monkeypatch.setattr(build, "compile_library", compile_library)
     return compiled
 
 
@@ -162,7 +160,7 @@ def test_garbage_library_is_rebuilt(cache, prebuilt):
     assert again.returncode == 0 and again.stdout.split() == ["loaded"] and again.stderr == ""
 
 
-def test_module_that_does_not_import_is_rebuilt_once(cache, prebuilt):
+def test_library_that_does_not_load_is_rebuilt_once(cache, prebuilt):
     entry = entry_of(cache)
     so = library(entry)
     so.write_bytes(b"garbage with a matching manifest\n" * 1000)
@@ -172,20 +170,20 @@ def test_module_that_does_not_import_is_rebuilt_once(cache, prebuilt):
     assert r.returncode == 0, f"status {r.returncode}: {r.stderr}"
     assert r.stdout.split() == ["compiled", "loaded"]
     (notice,) = NOTICE.findall(r.stderr)
-    assert notice[1].startswith("its module does not load: ")
+    assert notice[1].startswith("its library does not load: ")
     assert_valid(entry_of(cache))
 
 
-def test_a_rebuilt_module_that_does_not_import_either_is_one_build_error(cache, fake_compile, monkeypatch, capsys):
-    def load_extension(path: Path, module: str):
-        raise ImportError(f"{path}: undefined symbol: simulated")
+def test_a_rebuilt_library_that_does_not_load_either_is_one_build_error(cache, fake_compile, monkeypatch, capsys):
+    def load_library(path: Path):
+        raise OSError(f"{path}: undefined symbol: simulated")
 
-    monkeypatch.setattr(build, "load_extension", load_extension)
+    monkeypatch.setattr(build, "load_library", load_library)
     with pytest.raises(BuildError) as err:
         load_in_process()
     message = str(err.value)
     assert "\n" not in message
-    assert "the rebuilt module does not load either" in message and "undefined symbol: simulated" in message
+    assert "the rebuilt library does not load either" in message and "undefined symbol: simulated" in message
     assert len(fake_compile) == 1  # rebuilt once, not in a loop
     assert len(NOTICE.findall(capsys.readouterr().err)) == 1
 
@@ -402,22 +400,22 @@ def test_missing_generated_file_or_build_key_is_refused(generated_copy):
     from modelgen.generated import check_generated
 
     out, spec = generated_copy
-    (out / "rt.h").unlink()
-    with pytest.raises(StaleModelError, match=r"rt\.h is missing; run `make generate`"):
+    (out / "paper_vehicle.md").unlink()
+    with pytest.raises(StaleModelError, match=r"paper_vehicle\.md is missing; run `make generate`"):
         check_generated(out, spec)
     (out / "BUILD_KEY").unlink()
     with pytest.raises(StaleModelError, match=r"BUILD_KEY is missing; run `make generate`"):
         check_generated(out, spec)
 
 
-def test_vehicle_extension_refuses_a_stale_generated_dir(generated_copy, monkeypatch):
+def test_vehicle_library_refuses_a_stale_generated_dir(generated_copy, monkeypatch):
     import railsim.vehicle
 
     out, _ = generated_copy
-    flip_one_byte(out / "paper_vehicle.pyx", 100)
+    flip_one_byte(out / "paper_vehicle.md", 100)
     monkeypatch.setattr(railsim.vehicle, "REPO_GENERATED", out)
-    with pytest.raises(StaleModelError, match="paper_vehicle.pyx differs from what was generated"):
-        railsim.vehicle.vehicle_extension()
+    with pytest.raises(StaleModelError, match="paper_vehicle.md differs from what was generated"):
+        railsim.vehicle.vehicle_library()
 
 
 def test_the_check_is_fast_and_imports_no_sympy():

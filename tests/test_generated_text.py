@@ -19,7 +19,7 @@ def test_every_appendix_a_force_can_be_found_by_name_in_the_c():
 
 def test_the_c_header_maps_every_state_and_parameter():
     text = C_FILE.read_text()
-    head = text[: text.index('#include "rt.h"')]
+    head = text[: text.index('#include "rt_model.h"')]
     info = runtime_values(DEFAULT_SPEC)["parameters"]
     for j, p in enumerate(info):
         assert f" *   p[{j}] {p['name']} [{p['unit']}]" in head, p["name"]

@@ -11,7 +11,7 @@ import railsim
 from modelgen.generated import DEFAULT_SPEC, runtime_values, structure_key
 from railsim.equilibrium import equilibrium
 from railsim.errors import InputError
-from railsim.vehicle import vehicle_extension
+from railsim.vehicle import vehicle_library
 
 
 def _edited(tmp_path: Path, name: str, old: str, new: str) -> Path:
@@ -38,8 +38,11 @@ def test_numbers_do_not_enter_the_key_but_structure_does(tmp_path):
 def test_an_edited_number_loads_the_same_module_with_the_new_value(tmp_path):
     a = _edited(tmp_path, "a.toml", K_PX, "K_px = { value = 2.0e7")
     b = _edited(tmp_path, "b.toml", K_PX, "K_px = { value = 3.0e7")
-    ext_a = vehicle_extension(a)
-    assert vehicle_extension(b) is ext_a  # no second compile
+    library_a = vehicle_library(a)
+    assert vehicle_library(b) is library_a  # no second compile
+    # the library holds names, not numbers (those come from the spec at every load)
+    assert library_a.metadata["parameters"][12] == "K_px" and "tables" in library_a.metadata
+    assert all(set(t) == {"name", "kind", "slot"} for t in library_a.metadata["tables"])
     model = railsim.load_vehicle(aero="none", spec=b)
     assert model.params["K_px"] == 3.0e7 and model.parameter_info["K_px"]["value"] == 3.0e7
     assert runtime_values(b)["parameters"][12]["name"] == "K_px"

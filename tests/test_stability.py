@@ -14,17 +14,19 @@ from conftest import REPO, SPECS
 
 import modelgen
 import railsim
+from modelgen.generated import runtime_values
 from railsim.contact.tables import conical_table
 from railsim.stability import NoCrossingError, critical_value, eigen_analysis, eigen_sweep, linear_critical_speed
-from railsim.vehicle import VehicleModel, vehicle_extension
+from railsim.vehicle import VehicleModel, vehicle_library
 
 RAILSIM = str(Path(sys.executable).parent / "railsim")
+SINGLE = SPECS / "single_wheelset.toml"
 
 
 @pytest.fixture(scope="module")
 def wheelset(build_cache):
     """The single wheelset on springs (no contact table: each test gives its own)."""
-    return VehicleModel(vehicle_extension(SPECS / "single_wheelset.toml"))
+    return VehicleModel(vehicle_library(SINGLE), runtime_values(SINGLE))
 
 
 def test_a_model_without_its_contact_table_refuses_to_run(wheelset):
@@ -67,7 +69,7 @@ def test_free_wheelset_is_unstable_at_every_speed(build_cache):
     (Below about 8 m/s the lateral creepage from the roll rate, ẏ λ r0/(a0 V),
     which the classical analysis leaves out, damps it slightly.)
     """
-    model = VehicleModel(vehicle_extension(SPECS / "single_wheelset.toml"))
+    model = VehicleModel(vehicle_library(SINGLE), runtime_values(SINGLE))
     model = model.with_contact(
         conical_table(0.05, r0=model.params["r_0"], a0=model.params["a_0"], normal_load=model.params["N_0"])
     ).with_params(K_x=0.0, K_y=0.0)
