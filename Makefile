@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 SOURCES := pyproject.toml setup.py $(wildcard generated/*) $(wildcard modelgen/*.py) $(wildcard modelgen/runtime/*.h) modelgen/runtime/_runtime.pyx
 export RAILSIM_CACHE ?= $(CURDIR)/.cache/railsim
 
-.PHONY: all venv build generate check test lint bench bench-study demo clean
+.PHONY: all venv build generate check test test-fast lint bench bench-study demo clean
 
 all: build
 
@@ -32,9 +32,16 @@ check: $(STAMP)           ## generated/ is in sync with modelgen/
 lint: $(STAMP)
 	$(VENV)/bin/ruff check modelgen railsim tests bench
 
-test: $(STAMP)
+# Both cores: test files are shared out whole (--dist loadfile), so a module's
+# fixtures (a critical-speed run, a compiled model) are computed once.
+PYTEST := $(PY) -m pytest -q -n 2 --dist loadfile
+
+test: $(STAMP)            ## the whole suite (about 5 min on 2 cores)
 	$(VENV)/bin/modelgen check
-	$(PY) -m pytest -q
+	$(PYTEST)
+
+test-fast: $(STAMP)       ## the edit-run loop: everything but the tests marked slow (under 90 s)
+	$(PYTEST) -m "not slow"
 
 bench: $(STAMP)
 	$(PY) bench/run.py

@@ -38,7 +38,8 @@ import sympy as sp
 
 from modelgen.channels import CONTACT_CHANNELS, RHS_CHANNELS
 from modelgen.runtime_functions import CbrtPos, SatEps, table_channel
-from modelgen.spec import Element
+from modelgen.spec_types import Element
+from modelgen.system import OutputChannel
 
 
 def _channel(slot: int, name: str, y: sp.Symbol) -> sp.Expr:
@@ -71,7 +72,10 @@ def contact_closure(d, el: Element) -> None:
     sfx = f["suffix"]
     g = f["geometry"]
     S = d.symbols
-    a0, r0, mu, G, N0, V = (S[k] for k in ("a_0", "r_0", "mu", "G", "N_0", "V"))
+    names = f["inputs"]  # the parameters or quantities the spec names for each input
+    a0, r0, mu, G, N0, V = (
+        S[names[k]] for k in ("half_gauge", "rolling_radius", "friction", "shear_modulus", "reference_load", "speed")
+    )
     body = d.spec.bodies[w]
     c, v = d.coordinates[w], d.rates[w]
     psi = c["psi"]
@@ -157,3 +161,66 @@ def contact_closure(d, el: Element) -> None:
         N_sym = tuple(d.define(f"N_{side}{a}{sfx}", Fn[k], "contact", el.name) for k, a in enumerate("xyz"))
         total = tuple(F_sym[k] + N_sym[k] for k in range(3))
         d.add_load(w, total, rho, el.name, moment=M_sym)
+
+
+def wheel_channels(d, el: Element) -> list[OutputChannel]:
+    """The output channels of one contact: per wheel Q, Y, N, Tx, Ty, Msp, Y/Q and the axle's sum of Y
+    (see :mod:`modelgen.outputs`)."""
+    out: list[OutputChannel] = []
+    S = d.symbols
+    sfx = el.fields["suffix"]
+    w = el.fields["wheelset"]
+    Y: dict[str, sp.Expr] = {}
+    for side, name in (("L", "left"), ("R", "right")):
+        Q = -(S[f"N_{side}z{sfx}"] + S[f"F_{side}z{sfx}"])
+        Y[side] = S[f"N_{side}y{sfx}"] + S[f"F_{side}y{sfx}"]
+        eps = S[f"eps_{side}{sfx}"]
+        tag = f"{name} wheel of {w}"
+        wheel = [  # name prefix, expression, unit, description, quantity
+            ("Q", Q, "N", f"vertical wheel load, {tag} (upward force of the rail)", "wheel load"),
+            (
+                "Y",
+                Y[side],
+                "N",
+                f"lateral wheel-rail force, {tag} (on the wheel, track y, right +)",
+                "lateral wheel force",
+            ),
+            ("N", S[f"N_{side}{sfx}"], "N", f"normal contact force, {tag}", "normal force"),
+            (
+                "Tx",
+                eps * S[f"Fxi_{side}{sfx}"],
+                "N",
+                f"longitudinal creep force (saturated), {tag}",
+                "longitudinal creep force",
+            ),
+            (
+                "Ty",
+                eps * S[f"Feta_{side}{sfx}"],
+                "N",
+                f"lateral creep force (saturated), {tag}",
+                "lateral creep force",
+            ),
+            (
+                "Msp",
+                eps * S[f"Mzeta_{side}{sfx}"],
+                "N m",
+                f"spin creep moment (saturated), {tag}",
+                "spin creep moment",
+            ),
+            ("YQ", Y[side] / Q, "1", f"derailment quotient Y/Q, {tag}", "derailment quotient"),
+        ]
+        out += [
+            OutputChannel(f"{prefix}_{side}{sfx}", expr, unit, desc, quantity, body=w, side=side)
+            for prefix, expr, unit, desc, quantity in wheel
+        ]
+    out.append(
+        OutputChannel(
+            f"sumY_{sfx}",
+            Y["L"] + Y["R"],
+            "N",
+            f"track-shifting force (sum of Y) of wheelset {w}",
+            "track-shifting force",
+            body=w,
+        )
+    )
+    return out

@@ -26,32 +26,10 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from modelgen.elements import element_kind
 from modelgen.expr import ExpressionError, parse_expression
-from modelgen.runtime_functions import pwl_function
-from modelgen.spec import AXES, COORDINATES, Element, Point, Spec, SpecError
-
-Vector = tuple[sp.Expr, sp.Expr, sp.Expr]
-ZERO3: Vector = (sp.S.Zero, sp.S.Zero, sp.S.Zero)
-
-
-def cross(a: Vector, b: Vector) -> Vector:
-    """Cross product of two 3-vectors of expressions."""
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def add(a: Vector, b: Vector) -> Vector:
-    """Sum of two 3-vectors."""
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def scale(k: sp.Expr, a: Vector) -> Vector:
-    """Scalar multiple of a 3-vector."""
-    return (k * a[0], k * a[1], k * a[2])
-
-
-def unit(axis: str) -> Vector:
-    """Unit vector of a track axis."""
-    return tuple(sp.S.One if a == axis else sp.S.Zero for a in AXES)  # type: ignore[return-value]
+from modelgen.kinematics import ZERO3, Vector, add, cross, unit
+from modelgen.spec_types import AXES, COORDINATES, Point, Spec, SpecError
 
 
 @dataclass
@@ -201,55 +179,8 @@ class Derivation:
         return {i.symbol.name: i.expr for i in self.intermediates}
 
 
-def _suspension(d: Derivation, el: Element) -> None:
-    f = el.fields
-    ax = AXES.index(f["axis"])
-    e = unit(f["axis"])
-    if el.kind in ("spring_damper", "pwl_spring"):
-        a: Point = f["from"]
-        b: Point = f["to"]
-        delta = d.displacement(b)[ax] - d.displacement(a)[ax]
-        if el.kind == "spring_damper":
-            rate = d.velocity(b)[ax] - d.velocity(a)[ax]
-            expr = f["stiffness"] * delta + f["damping"] * rate + f["preload"]
-        else:
-            table = d.spec.tables[f["characteristic"]]
-            expr = pwl_function(table.slot, "value", table.name)(delta)
-        F = d.define(el.name, expr, "element", el.name, el.equation, el.label)
-        d.add_load(a.body, scale(F, e), a.at, el.name, bearing=a.bearing)
-        d.add_load(b.body, scale(-F, e), b.at, el.name, bearing=b.bearing)
-    elif el.kind == "series_damper":
-        s: Point = f["spring_end"]
-        m: Point = f["damper_end"]
-        state = d.symbols[f["state"]]
-        F = d.define(
-            el.name, f["stiffness"] * (d.displacement(s)[ax] - state), "element", el.name, el.equation, el.label
-        )
-        d.add_load(s.body, scale(-F, e), s.at, el.name, bearing=s.bearing)
-        d.add_load(m.body, scale(F, e), m.at, el.name, bearing=m.bearing)
-        table = d.spec.tables[f["characteristic"]]
-        d.internal_rates[state] = d.velocity(m)[ax] + pwl_function(table.slot, "inverse", table.name)(F)
-
-
-def _load(d: Derivation, el: Element) -> None:
-    f = el.fields
-    where = f"{d.spec.path.name}: element {el.name!r}"
-    force = tuple(d.parse(f["force"].get(a, 0), f"{where}, field 'force.{a}'", f["env"]) for a in AXES)
-    moment = tuple(d.parse(f["moment"].get(a, 0), f"{where}, field 'moment.{a}'", f["env"]) for a in AXES)
-    F = tuple(
-        sp.S.Zero if c.is_zero else d.define(f"{el.name}_F{a}", c, "load", el.name, el.equation, el.label)
-        for a, c in zip(AXES, force)
-    )
-    M = tuple(
-        sp.S.Zero if c.is_zero else d.define(f"{el.name}_M{a}", c, "load", el.name, el.equation, el.label)
-        for a, c in zip(AXES, moment)
-    )
-    d.add_load(f["body"], F, ZERO3, el.name, moment=M)
-
-
 def derive(spec: Spec) -> Derivation:
     """Derive the equations of motion of ``spec``."""
-    from modelgen.contact import contact_closure, contact_geometry
 
     d = Derivation(spec)
     d.symbols.update({p: v.symbol for p, v in spec.parameters.items()})
@@ -272,8 +203,8 @@ def derive(spec: Spec) -> Derivation:
             d.rates[b.name][c] = v
             d.symbols[v.name] = v
     for el in spec.elements:
-        if el.kind == "series_damper":
-            s = sp.Symbol(el.fields["state"], real=True)
+        for name, _ in element_kind(el).internal_states(el):
+            s = sp.Symbol(name, real=True)
             if s.name in d.symbols:
                 raise SpecError(f"{spec.path.name}: element {el.name!r}, field 'state': {s.name!r} is already used")
             d.internal.append(s)
@@ -282,9 +213,8 @@ def derive(spec: Spec) -> Derivation:
     for q in spec.quantities:
         d.define(q.name, q.expr, "quantity", q.name, q.equation, q.description)
 
-    contacts = [el for el in spec.elements if el.kind == "wheel_rail_contact"]
-    for el in contacts:
-        contact_geometry(d, el)
+    for el in spec.elements:  # what the other elements use: the contacts' constrained coordinates
+        element_kind(el).prepare(d, el)
     for b in spec.bodies.values():
         missing = [c for c in b.constrained if c not in d.coordinates[b.name]]
         if missing:
@@ -293,16 +223,13 @@ def derive(spec: Spec) -> Derivation:
             )
 
     for el in spec.elements:
-        if el.kind in ("spring_damper", "series_damper", "pwl_spring"):
-            _suspension(d, el)
-        elif el.kind == "load":
-            _load(d, el)
+        element_kind(el).apply(d, el)
     if spec.gravity is not None:
         for b in spec.bodies.values():
             d.add_load(b.name, (sp.S.Zero, sp.S.Zero, b.mass * spec.gravity), ZERO3, "gravity")
 
-    for el in contacts:
-        contact_closure(d, el)
+    for el in spec.elements:  # what depends on every other load: the contacts' normal and creep forces
+        element_kind(el).close(d, el)
 
     # Newton–Euler per body and DOF
     for b in spec.bodies.values():

@@ -17,6 +17,7 @@ import re
 import sympy as sp
 
 from modelgen.derive import Derivation
+from modelgen.elements import Latex, WheelRailContact, element_kind
 from modelgen.runtime_functions import CbrtPos, PwlFunction, SatEps, TableChannel
 
 _GREEK = {"phi", "psi", "beta", "theta", "delta", "xi", "eps", "mu", "nu", "rho", "eta", "zeta", "lambda"}
@@ -75,7 +76,6 @@ def document(d: Derivation) -> str:
     """The Markdown equations document of a derivation."""
     spec = d.spec
     names = _symbol_names(d)
-    by_name = {i.symbol.name: i for i in d.intermediates}
     out: list[str] = []
     w = out.append
     w(f"# {spec.title}\n")
@@ -137,25 +137,11 @@ def document(d: Derivation) -> str:
         if notes:
             w("")
     w("## Force elements\n")
+    tex = Latex(latex_name, lambda e: to_latex(e, names))
     for el in spec.elements:
-        if el.kind in ("spring_damper", "series_damper", "pwl_spring"):
-            defn = by_name[el.name]
-            ref = f" — Eq. {el.equation}" if el.equation else ""
-            w(f"**{el.label}**{ref}\n")
-            w(f"$${latex_name(el.name)} = {to_latex(defn.expr, names)}$$\n")
-            if el.kind == "series_damper":
-                s = d.symbols[el.fields["state"]]
-                w(f"$$\\dot{{{latex_name(s.name)}}} = {to_latex(d.internal_rates[s], names)}$$\n")
-            if el.note:
-                w(f"> Correction/assumption: {el.note}\n")
-        elif el.kind == "load":
-            w(f"**{el.label}** — {el.equation}\n")
-            for i in d.intermediates:
-                if i.element == el.name:
-                    w(f"$${latex_name(i.symbol.name)} = {to_latex(i.expr, names)}$$\n")
-            if el.note:
-                w(f"> Correction/assumption: {el.note}\n")
-    contacts = [el for el in spec.elements if el.kind == "wheel_rail_contact"]
+        for line in element_kind(el).document(d, el, tex):
+            w(line)
+    contacts = [el for el in spec.elements if isinstance(element_kind(el), WheelRailContact)]
     if contacts:
         el = contacts[0]
         w(f"## Wheel–rail contact ({el.label}; the other wheelsets are alike)\n")
@@ -201,7 +187,8 @@ def _outputs_section(d: Derivation, names: dict[sp.Symbol, str], w) -> None:
         w(f"| `{c.name}` | {c.unit} | {c.description} |")
     w("")
     elements = {el.name for el in d.spec.elements}
-    first = next((el.fields["suffix"] for el in d.spec.elements if el.kind == "wheel_rail_contact"), None)
+    contacts = [el for el in d.spec.elements if isinstance(element_kind(el), WheelRailContact)]
+    first = contacts[0].fields["suffix"] if contacts else None
     for c in channels:
         kinematic = c.name.startswith(("ay_", "az_")) or c.name.endswith(("_deflection", "_engaged"))
         wheel1 = first is not None and c.name.endswith(first) and not kinematic

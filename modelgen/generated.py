@@ -230,7 +230,8 @@ def state_info(spec) -> list[dict]:
     spin angle of a wheelset and its rate (a neutral direction: no
     stiffness acts on it).
     """
-    from modelgen.spec import COORDINATES
+    from modelgen.elements import element_kind
+    from modelgen.spec_types import COORDINATES
 
     out: list[dict] = []
     for kind, prefix, per in (("position", "", ""), ("velocity", "d", "/s")):
@@ -241,9 +242,7 @@ def state_info(spec) -> list[dict]:
                 spin = c == b.spin
                 out.append({"name": name, "kind": kind, "body": b.name, "dof": c, "unit": unit + per, "spin": spin})
     for el in spec.elements:
-        if el.kind == "series_damper":
-            body = el.fields["damper_end"].body
-            name = el.fields["state"]
+        for name, body in element_kind(el).internal_states(el):
             out.append({"name": name, "kind": "internal", "body": body, "dof": el.name, "unit": "m", "spin": False})
     return out
 
@@ -251,11 +250,14 @@ def state_info(spec) -> list[dict]:
 def metadata(spec, system) -> dict:
     """What the compiled library says about a derived vehicle besides what every model says
     (:func:`modelgen.build.model_metadata`): the roles of the states, the runtime tables by slot, the
-    contact channels and the wheelsets.
+    contact channels, the wheelsets of the contacts and the declared bodies (``bodies``: name, label,
+    role, bogie, in state order).
 
     Structure only: the numbers, units and descriptions are the spec's runtime inputs
     (:func:`runtime_values`), given at every load, so that specs differing only in them share a library.
     """
+    from modelgen.elements import WheelRailContact, element_kind
+
     info = state_info(spec)
     if [i["name"] for i in info] != system.state_names:
         raise AssertionError("state_info does not follow the derivation's state order")
@@ -265,7 +267,12 @@ def metadata(spec, system) -> dict:
         "state_info": info,
         "tables": [{"name": t.name, "kind": t.kind, "slot": t.slot} for t in spec.tables.values()],
         "contact_channels": list(CONTACT_CHANNELS),
-        "wheelsets": [el.fields["wheelset"] for el in spec.elements if el.kind == "wheel_rail_contact"],
+        "wheelsets": [el.fields["wheelset"] for el in spec.elements if isinstance(element_kind(el), WheelRailContact)],
+        "bodies": [
+            {"name": b.name, "label": b.label, "role": b.role, "bogie": b.bogie}
+            for b in spec.bodies.values()
+            if b.dofs
+        ],
     }
 
 
@@ -334,16 +341,24 @@ class KeyFile:
 
     def changed_file(self, out_dir: Path) -> str:
         """The first listed file of ``out_dir`` that is missing, unreadable or edited ("" when none)."""
-        for name, digest in self.files:
-            path = out_dir / name
-            try:
-                data = path.read_bytes()
-            except FileNotFoundError:
-                return f"{path} is missing"
-            except OSError as exc:
-                return f"{path} cannot be read ({exc.strerror or exc})"
-            if hashlib.sha256(data).hexdigest() != digest:
-                return f"{path} differs from what was generated (edited by hand?)"
+        for name, _ in self.files:
+            problem = self.changed_file_of(out_dir, name)
+            if problem:
+                return problem
+        return ""
+
+    def changed_file_of(self, out_dir: Path, name: str) -> str:
+        """What is wrong with listed file ``name`` of ``out_dir``: missing, unreadable or edited ("" when none)."""
+        digest = dict(self.files)[name]
+        path = out_dir / name
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            return f"{path} is missing"
+        except OSError as exc:
+            return f"{path} cannot be read ({exc.strerror or exc})"
+        if hashlib.sha256(data).hexdigest() != digest:
+            return f"{path} differs from what was generated (edited by hand?)"
         return ""
 
 
@@ -473,13 +488,17 @@ def generate(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, for
 def stale_files(spec_path: Path = DEFAULT_SPEC, out_dir: Path = DEFAULT_OUT, *, full: bool = False) -> list[str]:
     """Files of ``out_dir`` that differ from what :func:`generate` would write (empty: in sync).
 
-    With ``full`` the files are always regenerated and compared, even when
-    ``BUILD_KEY`` says they are current.
+    A directory whose ``BUILD_KEY`` is of this spec and code generator is
+    checked by the SHA-256 it records of each file (milliseconds, no
+    derivation); otherwise, and always with ``full``, the files are
+    regenerated and compared.
     """
     spec_path, out_dir = Path(spec_path), Path(out_dir)
     key = generation_key(spec_path)
-    if not full and _current(out_dir, key) is not None:
-        return []
+    if not full:
+        kf, _ = read_key_file(out_dir)
+        if kf is not None and kf.key == key:  # made from this spec and generator: the recorded hashes say
+            return sorted(name for name, _ in kf.files if kf.changed_file_of(out_dir, name))
     files, fingerprint = render(spec_path)
     stale = [n for n, text in files.items() if not (out_dir / n).exists() or (out_dir / n).read_text() != text]
     kf = out_dir / KEY_FILE

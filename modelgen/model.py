@@ -81,6 +81,9 @@ class CompiledODE:
         self.library = library
         self.core = library.new()
         meta = library.metadata
+        if not hasattr(self, "metadata"):  # a subclass may have set its own (the library's with runtime values)
+            #: What the library says about the model (names, state roles, declared bodies, outputs).
+            self.metadata: dict = meta
         self.name: str = meta["name"]
         self.fingerprint: str = meta["fingerprint"]
         self.state_names: list[str] = list(meta["states"])

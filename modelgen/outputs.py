@@ -21,7 +21,7 @@ right-hand side (nothing is recomputed by hand in Python):
   vertical DOF, the vertical acceleration ``az_<body>`` [m/s^2].
 
 Each channel also says what it is (``quantity``, one of
-:data:`modelgen.system.OUTPUT_QUANTITIES`) and what it belongs to (the
+:data:`OUTPUT_QUANTITIES`) and what it belongs to (the
 wheelset ``body`` and ``side`` of a wheel channel, the ``element`` of a
 suspension channel, the ``body`` of an acceleration), so that the analyses
 select channels from the metadata, not from their names.
@@ -29,110 +29,16 @@ select channels from the metadata, not from their names.
 
 from __future__ import annotations
 
-import sympy as sp
-
-from modelgen.spec import AXES
+from modelgen.elements import ELEMENT_KINDS, WheelRailContact, element_kind
 from modelgen.system import OutputChannel
 
-
-def _suspension_channels(d) -> list[OutputChannel]:
-    out: list[OutputChannel] = []
-    for el in d.spec.elements:
-        if el.kind not in ("spring_damper", "series_damper", "pwl_spring"):
-            continue
-        F = d.symbols[el.name]
-        label = el.label or el.kind.replace("_", " ")
-        out.append(OutputChannel(el.name, F, "N", f"force of the {label}", "element force", element=el.name))
-        if el.kind == "pwl_spring":
-            f = el.fields
-            ax = AXES.index(f["axis"])
-            delta = d.displacement(f["to"])[ax] - d.displacement(f["from"])[ax]
-            out.append(
-                OutputChannel(
-                    f"{el.name}_deflection",
-                    sp.expand(delta),
-                    "m",
-                    f"deflection of the {label}",
-                    "element deflection",
-                    element=el.name,
-                )
-            )
-            engaged = sp.Piecewise((sp.S.One, sp.Abs(F) > 0), (sp.S.Zero, True))
-            out.append(
-                OutputChannel(
-                    f"{el.name}_engaged",
-                    engaged,
-                    "1",
-                    f"1 where the {label} carries force (characteristic non-zero)",
-                    "element engaged",
-                    element=el.name,
-                )
-            )
-    return out
-
-
-def _wheel_channels(d) -> list[OutputChannel]:
-    out: list[OutputChannel] = []
-    S = d.symbols
-    for el in d.spec.elements:
-        if el.kind != "wheel_rail_contact":
-            continue
-        sfx = el.fields["suffix"]
-        w = el.fields["wheelset"]
-        Y: dict[str, sp.Expr] = {}
-        for side, name in (("L", "left"), ("R", "right")):
-            Q = -(S[f"N_{side}z{sfx}"] + S[f"F_{side}z{sfx}"])
-            Y[side] = S[f"N_{side}y{sfx}"] + S[f"F_{side}y{sfx}"]
-            eps = S[f"eps_{side}{sfx}"]
-            tag = f"{name} wheel of {w}"
-            wheel = [  # name prefix, expression, unit, description, quantity
-                ("Q", Q, "N", f"vertical wheel load, {tag} (upward force of the rail)", "wheel load"),
-                (
-                    "Y",
-                    Y[side],
-                    "N",
-                    f"lateral wheel-rail force, {tag} (on the wheel, track y, right +)",
-                    "lateral wheel force",
-                ),
-                ("N", S[f"N_{side}{sfx}"], "N", f"normal contact force, {tag}", "normal force"),
-                (
-                    "Tx",
-                    eps * S[f"Fxi_{side}{sfx}"],
-                    "N",
-                    f"longitudinal creep force (saturated), {tag}",
-                    "longitudinal creep force",
-                ),
-                (
-                    "Ty",
-                    eps * S[f"Feta_{side}{sfx}"],
-                    "N",
-                    f"lateral creep force (saturated), {tag}",
-                    "lateral creep force",
-                ),
-                (
-                    "Msp",
-                    eps * S[f"Mzeta_{side}{sfx}"],
-                    "N m",
-                    f"spin creep moment (saturated), {tag}",
-                    "spin creep moment",
-                ),
-                ("YQ", Y[side] / Q, "1", f"derailment quotient Y/Q, {tag}", "derailment quotient"),
-            ]
-            out += [
-                OutputChannel(f"{prefix}_{side}{sfx}", expr, unit, desc, quantity, body=w, side=side)
-                for prefix, expr, unit, desc, quantity in wheel
-            ]
-        out.append(
-            OutputChannel(
-                f"sumY_{sfx}",
-                Y["L"] + Y["R"],
-                "N",
-                f"track-shifting force (sum of Y) of wheelset {w}",
-                "track-shifting force",
-                body=w,
-            )
-        )
-    return out
+#: The quantities of a vehicle's output channels (:attr:`modelgen.system.OutputChannel.quantity`): those of
+#: the element kinds, then the bodies' accelerations.
+OUTPUT_QUANTITIES = (
+    *dict.fromkeys(q for kind in ELEMENT_KINDS.values() for q in kind.quantities),
+    "lateral acceleration",
+    "vertical acceleration",
+)
 
 
 def _acceleration_channels(d) -> list[OutputChannel]:
@@ -150,5 +56,10 @@ def _acceleration_channels(d) -> list[OutputChannel]:
 
 
 def output_channels(d) -> list[OutputChannel]:
-    """The output channels of a derived vehicle (see the module docstring), in channel order."""
-    return _suspension_channels(d) + _wheel_channels(d) + _acceleration_channels(d)
+    """The output channels of a derived vehicle (see the module docstring), in channel order: every
+    element's (:meth:`modelgen.elements.ElementKind.outputs`), suspension elements before contacts, then
+    the bodies' accelerations."""
+    kinds = [(element_kind(el), el) for el in d.spec.elements]
+    contact = [(k, el) for k, el in kinds if isinstance(k, WheelRailContact)]
+    others = [(k, el) for k, el in kinds if not isinstance(k, WheelRailContact)]
+    return [ch for k, el in others + contact for ch in k.outputs(d, el)] + _acceleration_channels(d)

@@ -37,7 +37,7 @@ class OutputChannel:
         What it is, in the paper's terms.
     quantity : str
         What kind of quantity it is, for the analyses that select channels
-        (one of :data:`OUTPUT_QUANTITIES`; "" when not said).
+        (for a vehicle one of :data:`modelgen.outputs.OUTPUT_QUANTITIES`; "" when not said).
     body : str
         The body it belongs to (the wheelset of a wheel channel, the body of
         an acceleration), or "".
@@ -67,24 +67,6 @@ class OutputChannel:
             "side": self.side,
             "element": self.element,
         }
-
-
-#: The kinds of output channel (:attr:`OutputChannel.quantity`).
-OUTPUT_QUANTITIES = (
-    "element force",
-    "element deflection",
-    "element engaged",
-    "wheel load",
-    "lateral wheel force",
-    "normal force",
-    "longitudinal creep force",
-    "lateral creep force",
-    "spin creep moment",
-    "derailment quotient",
-    "track-shifting force",
-    "lateral acceleration",
-    "vertical acceleration",
-)
 
 
 @dataclass

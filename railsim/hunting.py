@@ -68,6 +68,7 @@ import numpy as np
 from railsim.attractors import Attractor, classify
 from railsim.ensemble import Watch, integrate_ensemble
 from railsim.state_roles import bogie_dofs, leading_wheelset_lateral, state_roles, wheelset_lateral
+from railsim.vehicle_checks import FLANGE_LIMIT
 
 __all__ = [
     "EnsemblePath",
@@ -141,7 +142,7 @@ class EnsembleSettings:
     equilibrium_size: float = 1e-5
     hunting_size: float = 5e-5
     collapse: float = 0.3
-    flange_limit: float = 0.014
+    flange_limit: float = FLANGE_LIMIT
     start_perturbation: float = 0.0
     jitter: int | None = None
     threads: int | None = None

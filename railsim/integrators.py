@@ -2,13 +2,13 @@
 
 In: a compiled model (:class:`modelgen.model.CompiledODE` or a vehicle),
 its initial state and one :class:`IntegrationOptions` (method, time span,
-steps, tolerances, events, flange limit, chunking).
+steps, tolerances, events, a bound on some states, chunking).
 Out: a :class:`BackendRun` — output times and states, how the run ended
 (status and a one-line message) and the located events.
 
 Backends: ``rk4`` (fixed step, the paper's method) and ``dopri5`` (adaptive
 Dormand–Prince 5(4) with dense output and event location) run in C, a
-whole chunk of the trajectory per call, with the flange check, the
+whole chunk of the trajectory per call, with the bound check, the
 blow-up diagnosis and the progress bar between chunks; ``radau``, ``bdf``
 and ``lsoda`` use :func:`scipy.integrate.solve_ivp` with the compiled
 right-hand side and Jacobian.  :func:`integrate` picks the backend.
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railsim.state_roles import leading_wheelset_lateral, wheelset_lateral
+from railsim.state_roles import leading_wheelset_lateral
 
 #: The integrators, by the name :func:`railsim.simulate.simulate` takes.
 METHODS = ("rk4", "dopri5", "radau", "bdf", "lsoda")
@@ -31,13 +31,53 @@ METHODS = ("rk4", "dopri5", "radau", "bdf", "lsoda")
 RK4_STEP = 1e-4
 #: Output interval of the adaptive methods when none is given [s].
 ADAPTIVE_OUTPUT_DT = 1e-3
-#: Default stop: a wheelset lateral displacement beyond this [m] (past the flange, off the contact table).
-FLANGE_LIMIT = 0.014
-#: A wheelset displacement beyond this many flange limits is a numerical blow-up, not a flange climb.
-DIVERGED_FACTOR = 10.0
-#: Step-doubling check at a flange hit: a gap between one step and two half steps above this
-#: fraction of the flange limit means the step was too long (``diverged``).
-DIVERGED_GAP = 0.1
+
+
+@dataclass(frozen=True)
+class StateBound:
+    """A stop the caller supplies: the run ends when one of ``states`` leaves ±``limit``.
+
+    The integrators know no vehicle: the vehicle layer supplies its checks
+    as bounds (:func:`railsim.vehicle_checks.flange_stop`: the wheelsets'
+    lateral displacements against the flange).  A state past the bound by
+    more than ``blow_up_factor`` limits, or (RK4) one step and two half
+    steps from the last row before the hit differing by more than
+    ``step_gap`` limits, is a numerical blow-up (status ``diverged``), not
+    a real excursion.
+
+    Attributes
+    ----------
+    states : tuple of str
+        The bounded states.
+    limit : float
+        The bound, in the states' SI unit.
+    status : str
+        The run's status when it stops at the bound.
+    blow_up_factor, step_gap : float
+        The blow-up criteria above, in limits.
+    """
+
+    states: tuple[str, ...]
+    limit: float
+    status: str = "bound"
+    blow_up_factor: float = 10.0
+    step_gap: float = 0.1
+
+    def columns(self, model) -> list[int]:
+        """State indices of the bounded states in ``model``."""
+        return [model.state_index(n) for n in self.states]
+
+    def show(self, value: float) -> str:
+        """A value of the bounded states in messages (SI as it is)."""
+        return f"{value:.3g}"
+
+    def message(self, name: str, value: float, t: float) -> str:
+        """One line: state ``name`` at ``value`` passed the bound at time ``t`` [s]."""
+        return f"{name} = {value:+.6g} passed the bound ±{self.limit:g} at t = {t:.4f} s"
+
+    def blow_up_message(self, message: str) -> str:
+        """``message`` of a hit, reworded for a numerical blow-up."""
+        return message.replace("passed the", "beyond the")
 
 
 @dataclass(frozen=True)
@@ -87,14 +127,14 @@ class IntegrationOptions:
     events : tuple of Event
         Zero crossings to locate (``dopri5`` only), in the order that
         :attr:`BackendRun.event_index` refers to.
-    flange_limit : float or None
-        Stop when a wheelset lateral displacement exceeds this in magnitude
-        [m]; None never stops.
+    bound : StateBound or None
+        Stop when one of its states leaves its bound (the vehicle's flange
+        stop); None never stops.
     progress : bool
         Draw a progress bar on stderr (``rk4``, ``dopri5``).
     chunk : float
         Simulated time per call into C [s] (``rk4``, ``dopri5``); the
-        flange check and the progress bar run between chunks.  ``rk4``
+        bound check and the progress bar run between chunks.  ``rk4``
         rounds it down to whole output intervals, ``dopri5`` to the nearest
         whole number of them, each at least one.
     """
@@ -108,7 +148,7 @@ class IntegrationOptions:
     rtol: float = 1e-8
     atol: float = 1e-10
     events: tuple[Event, ...] = ()
-    flange_limit: float | None = FLANGE_LIMIT
+    bound: StateBound | None = None
     progress: bool = False
     chunk: float = 1.0
 
@@ -169,7 +209,7 @@ def integrate(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
         Initial state at ``options.t0`` (SI units), shape (n_states,),
         finite; the backend does not modify it.
     options : IntegrationOptions
-        Method, span, steps, tolerances, events, flange limit, chunking.
+        Method, span, steps, tolerances, events, bound, chunking.
 
     Returns
     -------
@@ -183,20 +223,14 @@ def integrate(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
 def run_rk4(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     """Classical RK4 in C with a fixed step, one call per chunk of whole output intervals.
 
-    A wheelset past the flange limit is ``flange`` when one step and two
-    half steps from the last row before it agree (within
-    :data:`DIVERGED_GAP` flange limits) and the excursion is below
-    :data:`DIVERGED_FACTOR` flange limits, ``diverged`` otherwise.  See
+    A state past ``options.bound`` stops the run with the bound's status
+    when one step and two half steps from the last row before it agree
+    (within ``step_gap`` limits) and the excursion is below
+    ``blow_up_factor`` limits, ``diverged`` otherwise.  See
     :func:`integrate` for the parameters.
     """
     start = time.perf_counter()
-    t0, t_end, dt, output_dt, flange_limit = (
-        options.t0,
-        options.t_end,
-        options.step,
-        options.output_dt,
-        options.flange_limit,
-    )
+    t0, t_end, dt, output_dt, bound = options.t0, options.t_end, options.step, options.output_dt, options.bound
     x = x0
     nsteps_total = int(round((t_end - t0) / dt))
     if nsteps_total < 1:
@@ -211,15 +245,15 @@ def run_rk4(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
             tc, Xc, taken = model.core.rk4(t0 + done * dt, x, dt, n, every, model.p)
             ts.append(tc[1:])
             xs.append(Xc[1:])
-            hit = _flange_check(model, Xc[1:], tc[1:], flange_limit)
+            hit = _bound_check(model, Xc[1:], tc[1:], bound)
             if hit is not None:
                 r, message = hit
                 ts[-1], xs[-1] = ts[-1][: r + 1], xs[-1][: r + 1]
-                gap = _step_doubling_gap(model, float(tc[r]), Xc[r], dt, min(every, n))
-                if _blown_up(model, Xc[r + 1], flange_limit) or gap > DIVERGED_GAP * flange_limit:
-                    status, message = "diverged", _diverged_message(message, gap, dt)
+                gap = _step_doubling_gap(model, bound, float(tc[r]), Xc[r], dt, min(every, n))
+                if _blown_up(model, Xc[r + 1], bound) or gap > bound.step_gap * bound.limit:
+                    status, message = "diverged", _diverged_message(bound, message, gap, dt)
                 else:
-                    status = "flange"
+                    status = bound.status
                 break
             if taken < n:
                 # the rows written so far are finite; the step after t0 + (done + taken) dt was not
@@ -248,11 +282,11 @@ def run_dopri5(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun
     of each call (``ctrl``: proposed step, last error ratio) starts the
     next, so a chunk boundary costs one RHS call and the shortened step
     that lands on it, not a new initial-step guess and a restarted
-    controller.  Events past the last row kept at a flange stop are
+    controller.  Events past the last row kept at a bound's stop are
     dropped.  See :func:`integrate` for the parameters.
     """
     start = time.perf_counter()
-    t0, t_end, output_dt, flange_limit = options.t0, options.t_end, options.output_dt, options.flange_limit
+    t0, t_end, output_dt, bound = options.t0, options.t_end, options.output_dt, options.bound
     x = x0
     spec = [(model.state_index(e.state), float(e.value), int(e.direction)) for e in options.events]
     ts, xs, evt, evx, evk = [np.array([t0])], [x[None, :].copy()], [], [], []
@@ -285,15 +319,15 @@ def run_dopri5(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun
             evt.append(r["event_t"])
             evx.append(r["event_x"])
             evk.append(r["event_index"])
-            hit = _flange_check(model, r["x"][1:], r["t"][1:], flange_limit)
+            hit = _bound_check(model, r["x"][1:], r["t"][1:], bound)
             if hit is not None:
                 row, message = hit
                 ts[-1], xs[-1] = ts[-1][: row + 1], xs[-1][: row + 1]
                 keep = evt[-1] <= ts[-1][-1]  # no events after the last row kept
                 evt[-1], evx[-1], evk[-1] = evt[-1][keep], evx[-1][keep], evk[-1][keep]
-                status = "flange"
-                if _blown_up(model, xs[-1][-1], flange_limit):
-                    status, message = "diverged", _diverged_message(message, None, None)
+                status = bound.status
+                if _blown_up(model, xs[-1][-1], bound):
+                    status, message = "diverged", _diverged_message(bound, message, None, None)
                 break
             if r["status"] != 0:
                 status = _DOPRI_STATUS.get(r["status"], "error")
@@ -355,25 +389,24 @@ _SCIPY_NAMES = {"radau": "Radau", "bdf": "BDF", "lsoda": "LSODA"}
 def run_scipy(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     """:func:`scipy.integrate.solve_ivp` (``radau``, ``bdf``, ``lsoda``) with the compiled RHS and Jacobian.
 
-    Rows at t0 + k ``output_dt`` up to ``t_end``; the flange limit is a
+    Rows at t0 + k ``output_dt`` up to ``t_end``; the bound is a
     terminal event.  No chunks, no progress bar and no user events.  See
     :func:`integrate` for the parameters.
     """
     from scipy.integrate import solve_ivp
 
-    t0, t_end, output_dt, flange_limit = options.t0, options.t_end, options.output_dt, options.flange_limit
+    t0, t_end, output_dt, bound = options.t0, options.t_end, options.output_dt, options.bound
     name = _SCIPY_NAMES[options.method]
     t_eval = np.arange(t0, t_end + 0.5 * output_dt, output_dt)
     t_eval = t_eval[t_eval <= t_end]
     stop = None
-    if flange_limit is not None:
-        cols = _wheelset_columns(model)
-        if cols:
+    cols = bound.columns(model) if bound is not None else []
+    if cols:
 
-            def stop(t, y):  # noqa: ARG001
-                return flange_limit - np.max(np.abs(y[cols]))
+        def stop(t, y):  # noqa: ARG001
+            return bound.limit - np.max(np.abs(y[cols]))
 
-            stop.terminal = True
+        stop.terminal = True
     kw = {"first_step": options.first_step} if options.first_step else {}
     sol = solve_ivp(
         lambda t, y: model.core.rhs(t, y, model.p),
@@ -389,8 +422,10 @@ def run_scipy(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     )
     X = sol.y.T
     if sol.status == 1:
-        status = "flange"
-        message = f"a wheelset passed the flange limit ±{1e3 * flange_limit:g} mm at t = {sol.t_events[0][0]:.4f} s"
+        y = sol.y_events[0][0]
+        c = cols[int(np.argmax(np.abs(y[cols])))]
+        status = bound.status
+        message = bound.message(model.state_names[c], float(y[c]), float(sol.t_events[0][0]))
     elif sol.status < 0:
         status = "non-finite" if X.size and not np.all(np.isfinite(X[-1])) else "step-size"
         message = f"{name} failed after t = {sol.t[-1] if sol.t.size else t0:.6g} s: {sol.message}"
@@ -426,38 +461,31 @@ def _progress(done: float, total: float, start: float, enabled: bool) -> None:
     sys.stderr.flush()
 
 
-def _wheelset_columns(model) -> list[int]:
-    """State indices of the wheelsets' lateral displacements (the flange-limit check; none for a model
-    without wheelsets), from the model's state roles (:func:`railsim.state_roles.wheelset_lateral`)."""
-    return [model.state_index(n) for n in wheelset_lateral(model)]
-
-
-def _flange_check(model, X: np.ndarray, t: np.ndarray, limit: float | None) -> tuple[int, str] | None:
-    """First output row where a wheelset is past the flange limit, with its description."""
-    if limit is None:
+def _bound_check(model, X: np.ndarray, t: np.ndarray, bound: StateBound | None) -> tuple[int, str] | None:
+    """First output row where a bounded state is past the bound, with its description."""
+    if bound is None:
         return None
-    cols = _wheelset_columns(model)
+    cols = bound.columns(model)
     if not cols:
         return None
-    over = np.abs(X[:, cols]) > limit
+    over = np.abs(X[:, cols]) > bound.limit
     rows = np.nonzero(over.any(axis=1))[0]
     if rows.size == 0:
         return None
     r = int(rows[0])
     c = cols[int(np.argmax(over[r]))]
-    name = model.state_names[c]
-    return r, f"{name} = {1e3 * X[r, c]:+.2f} mm passed the flange limit ±{1e3 * limit:g} mm at t = {t[r]:.4f} s"
+    return r, bound.message(model.state_names[c], float(X[r, c]), float(t[r]))
 
 
-def _blown_up(model, x: np.ndarray, limit: float) -> bool:
-    """Whether a wheelset is so far off the track centre that only a numerical blow-up explains it."""
-    cols = _wheelset_columns(model)
-    return bool(cols) and float(np.max(np.abs(x[cols]))) > DIVERGED_FACTOR * limit
+def _blown_up(model, x: np.ndarray, bound: StateBound) -> bool:
+    """Whether a bounded state is so far out that only a numerical blow-up explains it."""
+    cols = bound.columns(model)
+    return bool(cols) and float(np.max(np.abs(x[cols]))) > bound.blow_up_factor * bound.limit
 
 
-def _step_doubling_gap(model, t_prev: float, x_prev: np.ndarray, dt: float, n: int) -> float:
-    """Largest difference of the wheelset displacements after ``n`` RK4 steps and after ``2n`` half steps [m]."""
-    cols = _wheelset_columns(model)
+def _step_doubling_gap(model, bound: StateBound, t_prev: float, x_prev: np.ndarray, dt: float, n: int) -> float:
+    """Largest difference of the bounded states after ``n`` RK4 steps and after ``2n`` half steps [SI]."""
+    cols = bound.columns(model)
     _, a, taken_a = model.core.rk4(t_prev, x_prev, dt, n, n, model.p)
     _, b, taken_b = model.core.rk4(t_prev, x_prev, 0.5 * dt, 2 * n, 2 * n, model.p)
     if taken_a < n or taken_b < 2 * n:
@@ -465,10 +493,10 @@ def _step_doubling_gap(model, t_prev: float, x_prev: np.ndarray, dt: float, n: i
     return float(np.max(np.abs(a[-1, cols] - b[-1, cols])))
 
 
-def _diverged_message(message: str, gap: float | None, dt: float | None) -> str:
-    detail = "" if gap is None else f"; one step and two half steps differ by {1e3 * gap:.3g} mm"
+def _diverged_message(bound: StateBound, message: str, gap: float | None, dt: float | None) -> str:
+    detail = "" if gap is None else f"; one step and two half steps differ by {bound.show(gap)}"
     advice = f"; shorten the step (now {dt:g} s)" if dt else "; tighten the tolerances"
-    return f"numerical blow-up: {message.replace('passed the flange limit', 'beyond the flange limit')}{detail}{advice}"
+    return f"numerical blow-up: {bound.blow_up_message(message)}{detail}{advice}"
 
 
 def _nonfinite_message(model, x_last: np.ndarray, t_last: float) -> str:

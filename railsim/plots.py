@@ -105,9 +105,7 @@ def _scaled(values, si_unit: str | None) -> np.ndarray:
 def state_units(result) -> dict[str, str]:
     """SI unit of every state of a result by name ("" where unknown), from its model's state roles.
 
-    A result without its model (loaded from a file) has the units it
-    recorded, and for an older file without them those its names imply
-    (:func:`railsim.state_roles.roles_from_names`, the one fallback).
+    A result without its model (loaded from a file) has the roles its file stored.
     """
     if not list(getattr(result, "state_names", [])):
         return {}
@@ -489,7 +487,7 @@ def _mode_shape_panels(trans_ax, rot_ax, critical) -> None:
 
 
 #: Panel titles of the bifurcation diagram (paper, Fig. 8) by body kind (:data:`railsim.state_roles.BODY_KINDS`).
-_PANEL_TITLES = {"wheelset": "wheelsets", "frame": "frames", "car body": "car body"}
+_PANEL_TITLES = {"wheelset": "wheelsets", "frame": "frames", "car_body": "car body"}
 
 
 def bifurcation_panels(states) -> tuple[tuple[str, tuple[str, ...]], ...]:
@@ -820,7 +818,7 @@ def body_sections(states) -> tuple[tuple[str, str], ...]:
     """
     roles = state_roles(states)
     out = []
-    for kind in ("wheelset", "frame", "car body"):
+    for kind in ("wheelset", "frame", "car_body"):
         bodies = roles.bodies(kind)
         for k, body in enumerate(bodies, start=1):
             lateral = roles.positions("y", body=body)
@@ -828,10 +826,10 @@ def body_sections(states) -> tuple[tuple[str, str], ...]:
                 continue
             if kind == "frame" and len(bodies) == 2:
                 title = ("front frame", "rear frame")[k - 1]
-            elif kind == "car body" and len(bodies) == 1:
+            elif kind == "car_body" and len(bodies) == 1:
                 title = "car body"
             else:
-                title = f"{kind} {k}"
+                title = f"{kind.replace('_', ' ')} {k}"
             out.append((lateral[0], title))
     return tuple(out)
 

@@ -12,9 +12,8 @@ an xarray Dataset / NetCDF file.
 resolves the defaults into one :class:`~railsim.integrators.IntegrationOptions`,
 runs the backend (:mod:`railsim.integrators`: ``rk4`` and ``dopri5`` in C,
 ``radau``, ``bdf`` and ``lsoda`` through SciPy) and assembles the result
-(:mod:`railsim.simulation_result`).  The names of those modules that callers
-use (``SimulationResult``, ``Event``, ``POINCARE_SECTION``, ``METHODS``,
-``FLANGE_LIMIT``, ...) are importable from here too.
+(:mod:`railsim.simulation_result`).  The vehicle's flange stop comes from
+:mod:`railsim.vehicle_checks`.
 """
 
 from __future__ import annotations
@@ -27,9 +26,6 @@ import numpy as np
 
 from railsim.integrators import (
     ADAPTIVE_OUTPUT_DT,
-    DIVERGED_FACTOR,
-    DIVERGED_GAP,
-    FLANGE_LIMIT,
     METHODS,
     POINCARE_SECTION,
     RK4_STEP,
@@ -40,11 +36,10 @@ from railsim.integrators import (
     poincare_section,
 )
 from railsim.simulation_result import SimulationResult
+from railsim.state_roles import state_roles
+from railsim.vehicle_checks import FLANGE_LIMIT, flange_stop
 
 __all__ = [
-    "DIVERGED_FACTOR",
-    "DIVERGED_GAP",
-    "FLANGE_LIMIT",
     "MAX_DEFAULT_ROWS",
     "METHODS",
     "POINCARE_SECTION",
@@ -121,7 +116,9 @@ def simulate(
     events : list of Event, optional
         Zero crossings to locate (dopri5), e.g. :data:`POINCARE_SECTION`.
     flange_limit : float or None
-        Stop when a wheelset state ``y_w*`` exceeds this in magnitude [m].
+        The vehicle's flange stop (:func:`railsim.vehicle_checks.flange_stop`):
+        stop when a wheelset's lateral displacement exceeds this in
+        magnitude [m]; None, or a model without wheelsets, never stops.
     progress : bool
         Show a progress bar on stderr.
     keep_partial_on_interrupt : bool
@@ -175,7 +172,7 @@ def simulate(
         rtol=rtol,
         atol=atol,
         events=tuple(events or ()),
-        flange_limit=flange_limit,
+        bound=flange_stop(model, flange_limit),
         progress=progress,
         chunk=chunk,
     )
@@ -211,6 +208,7 @@ def _result(model, run: BackendRun, method: str, wall_s: float) -> SimulationRes
         output_descriptions=list(getattr(model, "output_descriptions", [])),
         output_info=[dict(o) for o in getattr(model, "output_info", [])],
         model=model,
+        roles=state_roles(model),
     )
 
 

@@ -14,12 +14,14 @@ from :mod:`railsim.simulate`.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from railsim.output_channels import ROLE_FIELDS
+from railsim.state_roles import StateRoles, state_roles
 
 
 @dataclass
@@ -75,6 +77,11 @@ class SimulationResult:
     model : CompiledODE or None
         The model that computed the run (not stored in files), used to
         compute the output channels on demand.
+    roles : StateRoles or None
+        The roles of the states and bodies (:mod:`railsim.state_roles`):
+        the model's, stored in the file (per state variable ``state_kind``,
+        ``body``, ``dof``; the declared bodies in the attribute ``bodies``)
+        and read back from it.
     """
 
     t: np.ndarray
@@ -97,6 +104,7 @@ class SimulationResult:
     y: np.ndarray | None = None
     event_index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     model: object = field(default=None, repr=False, compare=False)
+    roles: StateRoles | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -261,8 +269,9 @@ class SimulationResult:
         dtype = np.dtype(precision)
         units = self.state_units if len(self.state_units) == len(self.state_names) else [""] * len(self.state_names)
         coords = {"time": ("time", self.t, {"units": "s"}), "state": ("state", list(self.state_names))}
+        roles = self._roles()
         data = {
-            name: (("time",), self.x[:, k].astype(dtype), {"units": units[k], "kind": "state"})
+            name: (("time",), self.x[:, k].astype(dtype), {"units": units[k], "kind": "state", **_role_attrs(roles, k)})
             for k, name in enumerate(self.state_names)
         }
         if outputs:
@@ -288,10 +297,18 @@ class SimulationResult:
             "method": self.method,
             "wall_s": self.wall_s,
             "model_hash": self.model_hash,
+            **({"bodies": json.dumps(roles.bodies_metadata())} if roles is not None else {}),
             **{f"param_{k}": float(v) for k, v in self.params.items()},
             **{k: v for k, v in self.attrs.items() if isinstance(v, str | int | float)},
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def _roles(self) -> StateRoles | None:
+        """The roles of this result's states (its model's, or those read from its file), None when unknown."""
+        try:
+            return state_roles(self)
+        except TypeError:
+            return None
 
     def save(
         self, path: str | Path, *, outputs: bool = False, precision: str = "float64", compress: bool = False
@@ -332,7 +349,7 @@ class SimulationResult:
                 k: v
                 for k, v in attrs.items()
                 if not k.startswith("param_")
-                and k not in ("status", "partial", "message", "method", "wall_s", "model_hash")
+                and k not in ("status", "partial", "message", "method", "wall_s", "model_hash", "bodies")
             }
             names = [str(s) for s in ds["state"].values]
             if "x" in ds:  # files of railsim before the states were stored once
@@ -365,7 +382,34 @@ class SimulationResult:
                 else [],
                 y=np.column_stack([ds[n].values.astype(float) for n in out_names]) if out_names else None,
                 attrs=extra,
+                roles=_stored_roles(ds, names, attrs),
             )
+
+
+def _role_attrs(roles: StateRoles | None, k: int) -> dict:
+    """The role of state ``k`` as attributes of its variable (empty when the roles are unknown)."""
+    if roles is None:
+        return {}
+    info = roles.info[k]
+    return {"state_kind": info["kind"], "body": info["body"], "dof": info["dof"], "spin": int(bool(info["spin"]))}
+
+
+def _stored_roles(ds, names: list[str], attrs: dict) -> StateRoles | None:
+    """The state roles a file stores (see :meth:`SimulationResult.to_xarray`), None for a file without them."""
+    if "bodies" not in attrs or not all("state_kind" in ds[n].attrs for n in names):
+        return None
+    info = [
+        {
+            "name": n,
+            "kind": str(ds[n].attrs["state_kind"]),
+            "body": str(ds[n].attrs.get("body", "")),
+            "dof": str(ds[n].attrs.get("dof", "")),
+            "unit": str(ds[n].attrs.get("units", "")),
+            "spin": bool(int(ds[n].attrs.get("spin", 0))),
+        }
+        for n in names
+    ]
+    return StateRoles.declared(info, json.loads(str(attrs["bodies"])))
 
 
 def _stored_output_info(variable, name: str) -> dict:

@@ -1,9 +1,10 @@
-"""Roles of a vehicle's states, read from the derivation's metadata (no state name is read for its role).
+"""Roles of a vehicle's states and bodies, as the spec declares them (nothing is read from a name or guessed).
 
 In: a compiled model (``model.state_info``: per state its kind, body, DOF
-and SI unit; ``model.metadata["wheelsets"]``; the Jacobian sparsity), a
+and SI unit; ``model.metadata["bodies"]``: each body's declared ``role``,
+``wheelset``, ``frame`` or ``car_body``, and a wheelset's ``bogie``), a
 :class:`railsim.simulate.SimulationResult` (the roles of the model that
-computed it), or a :class:`StateRoles`.
+computed it, which it also stores in its file), or a :class:`StateRoles`.
 Out: :class:`StateRoles` (:func:`state_roles`) and the selections the
 analyses and figures use: :func:`lateral_displacements` (the paper's Fig. 8
 DOFs), :func:`wheelset_lateral`, :func:`leading_wheelset_lateral` (the
@@ -11,33 +12,19 @@ paper's y_w1), :func:`bogie_dofs`, :func:`vehicle_dofs` (the paper's
 numbering of 17 DOFs), the velocity of a position
 (:meth:`StateRoles.velocity_of`) and :func:`is_rotation`.
 
-Bodies. The wheelsets are the metadata's ``wheelsets`` (the bodies of the
-wheel–rail contacts; without that entry the bodies with a spin state).  The
-metadata does not say which of the other bodies are bogie frames, so that
-is read off the model's structure: a *frame* is a body coupled directly to
-a wheelset — one of its positions or velocities enters the wheelset's
-equations of motion (a non-zero of the Jacobian sparsity) — and its
-*bogie* is the wheelsets so coupled; every other body is a *car body*.
-Bodies are listed in state order.
-
-Fallback. A result whose model is not at hand (loaded from a file, or
-built by hand) records only ``state_names`` and perhaps ``state_units``.
-Its roles are then rebuilt from the names by the vehicle's naming
-(``<dof>_<body>`` positions, ``d<position>`` their velocities, a
-displacement without a velocity a damper's internal state, wheelsets
-``w<i>``, frames ``f<i>``): :func:`roles_from_names` is the only place in
-railsim that reads a role from a state's name, and the recorded units take
-precedence over the names'.
+A model without declared bodies (:func:`modelgen.build_ode`) has states of
+kind ``state`` and no bodies; samples without any model are described by
+:meth:`StateRoles.plain` (names and units, no bodies).
 """
 
 from __future__ import annotations
 
 import weakref
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-#: Kinds of bodies: the wheelsets, the bogie frames (coupled to wheelsets) and the car bodies (the rest).
-BODY_KINDS = ("wheelset", "frame", "car body")
+#: Kinds of bodies, as a spec's ``role`` field names them (:data:`modelgen.spec.BODY_ROLES` but ``fixed``).
+BODY_KINDS = ("wheelset", "frame", "car_body")
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +47,45 @@ class StateRoles:
     info: tuple[dict, ...]
     body_kinds: dict[str, str] = field(default_factory=dict)
     bogies: tuple[tuple[str, tuple[str, ...]], ...] = ()
+
+    @classmethod
+    def declared(cls, info: Iterable[dict], bodies: Iterable[dict]) -> StateRoles:
+        """The roles of a model's states and bodies from its metadata.
+
+        Parameters
+        ----------
+        info : iterable of dict
+            ``state_info``: per state ``name``, ``kind``, ``body``, ``dof``, ``unit``, ``spin``.
+        bodies : iterable of dict
+            Per body ``name``, ``role`` (:data:`BODY_KINDS`) and ``bogie`` (a wheelset's frame, or None).
+        """
+        info = tuple(dict(i) for i in info)
+        bodies = [dict(b) for b in bodies]
+        with_positions = {i["body"] for i in info if i["kind"] == "position"}
+        kinds = {b["name"]: b["role"] for b in bodies if b["name"] in with_positions and b["role"] in BODY_KINDS}
+        bogies = tuple(
+            (b["name"], tuple(w["name"] for w in bodies if w.get("bogie") == b["name"] and w["name"] in kinds))
+            for b in bodies
+            if kinds.get(b["name"]) == "frame"
+        )
+        return cls(info, kinds, bogies)
+
+    @classmethod
+    def plain(cls, names: Iterable[str], units: Iterable[str]) -> StateRoles:
+        """Roles of states that belong to no declared body (e.g. columns of samples): names and SI units only."""
+        names, units = list(names), list(units)
+        if len(names) != len(units):
+            raise ValueError(f"{len(names)} names but {len(units)} units")
+        info = tuple(
+            {"name": n, "kind": "state", "body": "", "dof": "", "unit": str(u), "spin": False}
+            for n, u in zip(names, units)
+        )
+        return cls(info)
+
+    def bodies_metadata(self) -> list[dict]:
+        """The bodies as :meth:`declared` reads them (name, role, bogie): what a result file stores."""
+        bogie_of = {w: frame for frame, wheelsets in self.bogies for w in wheelsets}
+        return [{"name": b, "role": k, "bogie": bogie_of.get(b)} for b, k in self.body_kinds.items()]
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "info", tuple(self.info))
@@ -143,34 +169,46 @@ _MODEL_ROLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def state_roles(source) -> StateRoles:
-    """The roles of the states of a model, of a result, or of a list of state names.
+    """The roles of the states of a model or of a result.
 
     Parameters
     ----------
-    source : CompiledODE, SimulationResult, StateRoles or sequence of str
-        A model (its ``state_info``, ``metadata["wheelsets"]`` and Jacobian
-        sparsity); a result (the roles of its ``model``, when that has the
-        result's states; otherwise :func:`roles_from_names` of its
-        ``state_names`` and ``state_units``); roles (returned as given); or
-        state names (:func:`roles_from_names`).
+    source : CompiledODE, SimulationResult or StateRoles
+        A model (its ``state_info`` and declared ``bodies``); a result (the
+        roles of its ``model`` when that has the result's states, otherwise
+        the roles it stores, as read from its file, or for a result that
+        records only its states' units, :meth:`StateRoles.plain` of those);
+        or roles (returned as given).
 
     Returns
     -------
     StateRoles
+
+    Raises
+    ------
+    TypeError
+        If ``source`` carries no roles (e.g. a bare list of names: describe
+        those with :meth:`StateRoles.plain`).
     """
     if isinstance(source, StateRoles):
         return source
-    if hasattr(source, "state_info") and hasattr(source, "jacobian_sparsity"):
+    if hasattr(source, "state_info") and hasattr(source, "metadata"):
         return _model_roles(source)
     names = getattr(source, "state_names", None)
     if names is not None:
         model = getattr(source, "model", None)
         if model is not None and hasattr(model, "state_info") and list(model.state_names) == list(names):
             return _model_roles(model)
-        return roles_from_names(names, getattr(source, "state_units", None))
-    if isinstance(source, Sequence) and not isinstance(source, str) and all(isinstance(n, str) for n in source):
-        return roles_from_names(source)
-    raise TypeError(f"no state roles in {type(source).__name__!r}: give a model, a result or state names")
+        stored = getattr(source, "roles", None)
+        if isinstance(stored, StateRoles) and list(stored.names) == list(names):
+            return stored
+        units = list(getattr(source, "state_units", None) or [])
+        if len(units) == len(names):  # a result of no model that records units only: no bodies
+            return StateRoles.plain(names, units)
+    raise TypeError(
+        f"no state roles in {type(source).__name__!r}: give a model, a result or StateRoles "
+        "(StateRoles.plain(names, units) for states of no declared body)"
+    )
 
 
 def _model_roles(model) -> StateRoles:
@@ -180,116 +218,13 @@ def _model_roles(model) -> StateRoles:
         cached = None
     if cached is not None:
         return cached
-    roles = _roles_of_model(model)
+    metadata = model.metadata if isinstance(model.metadata, dict) else {}
+    roles = StateRoles.declared(model.state_info, metadata.get("bodies", ()))
     try:
         _MODEL_ROLES[model] = roles
     except TypeError:
         pass
     return roles
-
-
-def _roles_of_model(model) -> StateRoles:
-    info = [dict(i) for i in model.state_info]
-    bodies = list(dict.fromkeys(i["body"] for i in info if i["kind"] == "position" and i["body"]))
-    metadata = getattr(model, "metadata", None)
-    listed = metadata.get("wheelsets") if isinstance(metadata, dict) else None
-    if listed is None:
-        listed = [i["body"] for i in info if i.get("spin")]
-    wheelsets = [b for b in bodies if b in set(listed)]
-    coupled = _coupling(model, info, bodies, wheelsets) if wheelsets else {}
-    kinds, bogies = {}, []
-    for b in bodies:
-        if b in wheelsets:
-            kinds[b] = "wheelset"
-        elif coupled.get(b):
-            kinds[b] = "frame"
-            bogies.append((b, tuple(coupled[b])))
-        else:
-            kinds[b] = "car body"
-    return StateRoles(tuple(info), kinds, tuple(bogies))
-
-
-def _coupling(model, info: list[dict], bodies: list[str], wheelsets: list[str]) -> dict[str, list[str]]:
-    """The wheelsets whose accelerations depend on each non-wheelset body's positions or velocities."""
-    pattern = model.jacobian_sparsity().tocsr()
-    rows = {b: [k for k, i in enumerate(info) if i["body"] == b and i["kind"] == "velocity"] for b in wheelsets}
-    out: dict[str, list[str]] = {}
-    for b in bodies:
-        if b in wheelsets:
-            continue
-        cols = [k for k, i in enumerate(info) if i["body"] == b and i["kind"] in ("position", "velocity")]
-        out[b] = [w for w in wheelsets if rows[w] and pattern[rows[w]][:, cols].count_nonzero() > 0]
-    return out
-
-
-#: The coordinates of the vehicle's naming and their SI units (the fallback of :func:`roles_from_names`).
-_NAMED_COORDINATES = {"x": "m", "y": "m", "z": "m", "phi": "rad", "beta": "rad", "psi": "rad", "theta": "rad"}
-
-
-def roles_from_names(names: Iterable[str], units: Sequence[str] | None = None) -> StateRoles:
-    """Roles rebuilt from state names: the fallback for a result without its model (e.g. loaded from a file).
-
-    The only place in railsim that reads a role from a name; the vehicle's
-    naming is assumed: ``<dof>_<body>`` is a position (DOF ``y``, ``z`` [m],
-    ``phi``, ``beta``, ``psi`` [rad], ...), ``d<position>`` its velocity, a
-    displacement without a velocity while other positions have theirs an
-    internal state of a series damper [m], anything else a ``state`` with no
-    unit; bodies ``w<i>`` are wheelsets, ``f<i>`` frames (the wheelsets
-    shared out among them in order), the others car bodies.
-
-    Parameters
-    ----------
-    names : iterable of str
-        State names, in state order.
-    units : sequence of str, optional
-        The recorded SI unit of each state; where given (one per name) it
-        takes precedence over the unit the name implies.
-
-    Returns
-    -------
-    StateRoles
-    """
-    names = list(names)
-    recorded = list(units or [])
-    if len(recorded) != len(names):
-        recorded = [""] * len(names)
-    present = set(names)
-    coordinate = {}
-    for n in names:
-        dof, sep, body = n.partition("_")
-        if sep and body and dof in _NAMED_COORDINATES:
-            coordinate[n] = (dof, body)
-    has_velocities = any(("d" + n) in present for n in coordinate)
-    info = []
-    for n, unit in zip(names, recorded):
-        if n in coordinate:
-            dof, body = coordinate[n]
-            internal = has_velocities and ("d" + n) not in present
-            kind = "internal" if internal else "position"
-            info.append(_entry(n, kind, "" if internal else body, dof, unit or _NAMED_COORDINATES[dof]))
-        elif n.startswith("d") and n[1:] in coordinate:
-            dof, body = coordinate[n[1:]]
-            info.append(_entry(n, "velocity", body, dof, unit or _NAMED_COORDINATES[dof] + "/s"))
-        else:
-            info.append(_entry(n, "state", "", "", unit))
-    bodies = list(dict.fromkeys(i["body"] for i in info if i["kind"] == "position"))
-    kinds = {b: _named_body_kind(b) for b in bodies}
-    wheelsets = [b for b in bodies if kinds[b] == "wheelset"]
-    frames = [b for b in bodies if kinds[b] == "frame"]
-    share = len(wheelsets) // len(frames) if frames and len(wheelsets) % len(frames) == 0 else 0
-    bogies = tuple((f, tuple(wheelsets[k * share : (k + 1) * share])) for k, f in enumerate(frames))
-    return StateRoles(tuple(info), kinds, bogies)
-
-
-def _entry(name: str, kind: str, body: str, dof: str, unit: str) -> dict:
-    return {"name": name, "kind": kind, "body": body, "dof": dof, "unit": unit, "spin": False}
-
-
-def _named_body_kind(body: str) -> str:
-    head, digits = body[:1], body[1:]
-    if digits.isdigit() and head in ("w", "f"):
-        return "wheelset" if head == "w" else "frame"
-    return "car body"
 
 
 # ---------------------------------------------------------------------------
@@ -352,7 +287,7 @@ def vehicle_dofs(source) -> tuple[str, ...]:
     (12–13), frame yaw (14–15), car-body roll (16) and yaw (17).
     """
     roles = state_roles(source)
-    car = tuple(n for b in roles.bodies("car body") for dof in ("phi", "psi") for n in roles.positions(dof, body=b))
+    car = tuple(n for b in roles.bodies("car_body") for dof in ("phi", "psi") for n in roles.positions(dof, body=b))
     return (
         *roles.lateral(),
         *roles.positions("psi", "wheelset"),

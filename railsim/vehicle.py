@@ -159,12 +159,17 @@ def vehicle_library(spec: str | Path | SpecSource | None = None, verbose: bool =
     raises :class:`modelgen.build.StaleModelError` ("run `make generate`")
     instead of loading stale code.  With ``spec`` (a TOML path, or a spec
     already read, :class:`modelgen.generated.SpecSource`): the spec is
-    derived and compiled into the cache.
+    derived and compiled into the cache, unless its structure is the shipped
+    vehicle's (only numbers edited: parameter values, characteristics,
+    descriptions), which loads the shipped library.
     """
     if spec is not None:
-        from modelgen.generated import SpecSource, compile_spec
+        from modelgen.generated import SpecSource, compile_spec, structure_key
 
-        return compile_spec(SpecSource.read(spec), verbose=verbose)
+        source = SpecSource.read(spec)
+        if structure_key(source) == structure_key(_default_spec()):
+            return vehicle_library(verbose=verbose)  # the shipped structure with other numbers: no compile
+        return compile_spec(source, verbose=verbose)
     wanted = _generated_fingerprint(REPO_GENERATED)
     installed = _installed_library()
     if installed is not None and (wanted is None or installed.metadata["fingerprint"] == wanted):

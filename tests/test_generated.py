@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,36 +21,40 @@ def run(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
     return subprocess.run(list(args), capture_output=True, text=True, cwd=REPO, env={**os.environ, **(env or {})})
 
 
-def test_generated_matches_a_full_regeneration():
-    assert stale_files(full=True) == []
-
-
-def test_build_is_deterministic_across_processes(tmp_path):
+@pytest.fixture(scope="module")
+def fresh_builds(tmp_path_factory) -> list[Path]:
+    """generated/ built twice from scratch, in two processes with different hash seeds (the two derivations
+    of this module)."""
     outs = []
     for seed in ("1", "2"):
-        out = tmp_path / f"gen{seed}"
+        out = tmp_path_factory.mktemp(f"gen{seed}")
         r = run(
             str(BIN / "modelgen"), "build", "--out", str(out), "--no-compile", "--force", env={"PYTHONHASHSEED": seed}
         )
         assert r.returncode == 0, r.stderr
         outs.append(out)
-    names = sorted(p.name for p in outs[0].iterdir())
-    assert names == sorted(p.name for p in outs[1].iterdir())
+    return outs
+
+
+def test_build_is_deterministic_across_processes_and_matches_generated(fresh_builds):
+    names = sorted(p.name for p in fresh_builds[0].iterdir())
+    assert names == sorted(p.name for p in fresh_builds[1].iterdir()) == sorted(p.name for p in DEFAULT_OUT.iterdir())
     for name in names:
-        a = (outs[0] / name).read_bytes()
-        assert a == (outs[1] / name).read_bytes(), name
+        a = (fresh_builds[0] / name).read_bytes()
+        assert a == (fresh_builds[1] / name).read_bytes(), name
         assert a == (DEFAULT_OUT / name).read_bytes(), f"generated/{name} differs from a fresh build"
 
 
-def test_modelgen_check_cli_detects_a_stale_file(tmp_path):
+def test_modelgen_check_cli_detects_a_stale_file(fresh_builds, tmp_path):
     out = tmp_path / "gen"
-    assert run(str(BIN / "modelgen"), "build", "--out", str(out), "--no-compile").returncode == 0
+    shutil.copytree(fresh_builds[0], out)
     assert run(str(BIN / "modelgen"), "check", "--out", str(out)).returncode == 0
     md = out / "paper_vehicle.md"
     md.write_text(md.read_text() + "edited by hand\n")
     r = run(str(BIN / "modelgen"), "check", "--out", str(out))
     assert r.returncode == 1
     assert "paper_vehicle.md" in r.stderr
+    assert stale_files(out_dir=out) == ["paper_vehicle.md"]  # found by the file hashes, without a derivation
 
 
 def test_modelgen_show_prints_the_frame_equations():

@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 import railsim
-from modelgen.system import OUTPUT_QUANTITIES
+from modelgen.elements import WheelRailContact
+from modelgen.outputs import OUTPUT_QUANTITIES
 from railsim.equilibrium import equilibrium, initial_state
-from railsim.output_channels import info_from_names, output_info, wheel_channels
+from railsim.output_channels import output_info, wheel_channels
 from railsim.safety import prudhomme_limit, safety_quotients
 from railsim.simulate import MAX_DEFAULT_ROWS, SimulationResult, default_output_dt, simulate
+from railsim.state_roles import state_roles
 
 WHEELS = [f"{s}{i}" for i in range(1, 5) for s in "LR"]
 
@@ -58,9 +60,9 @@ def test_every_channel_says_what_it_is_and_what_it_belongs_to(steady550):
     model, _ = steady550
     info = model.output_info
     assert [i["name"] for i in info] == model.output_names
-    assert {i["quantity"] for i in info} == set(OUTPUT_QUANTITIES)
+    assert {i["quantity"] for i in info} == set(OUTPUT_QUANTITIES) - {"element moment"}  # no torsion element
     counts = {q: sum(i["quantity"] == q for i in info) for q in OUTPUT_QUANTITIES}
-    assert all(counts[q] == 8 for q in OUTPUT_QUANTITIES[3:10])  # per wheel
+    assert all(counts[q] == 8 for q in WheelRailContact.quantities[:7])  # per wheel
     assert counts["track-shifting force"] == 4
     assert counts["element force"] == 46 and counts["element deflection"] == counts["element engaged"] == 2
     assert counts["lateral acceleration"] == 7 and counts["vertical acceleration"] == 3
@@ -73,14 +75,6 @@ def test_every_channel_says_what_it_is_and_what_it_belongs_to(steady550):
         "w4",
         "c",
     )
-
-
-def test_the_naming_fallback_rebuilds_the_metadata_of_the_vehicle(steady550):
-    """Files written before the channels said what they are: their entries are rebuilt from the names, and for
-    the vehicle's naming that gives back exactly what the derivation says."""
-    model, _ = steady550
-    rebuilt = info_from_names(model.output_names, model.output_units, model.output_descriptions)
-    assert rebuilt == model.output_info
 
 
 @pytest.mark.parametrize("aero", ["none", "steady"])
@@ -202,10 +196,13 @@ def test_results_store_each_state_once_with_units_and_outputs(tmp_path):
     assert np.allclose(back.y[:, q], r.y[:, q], rtol=1e-6)
     assert back.output_units[q] == "N"
     assert back.output_info == model.output_info  # what each channel is travels with the file
+    roles, stored = state_roles(model), state_roles(back)  # the declared roles travel with the file too
+    assert stored.info == roles.info and stored.body_kinds == roles.body_kinds and stored.bogies == roles.bogies
+    assert stored.bogies == (("f1", ("w1", "w2")), ("f2", ("w3", "w4")))
     older = SimulationResult.load(small)
-    older.output_info = []  # a file written before the channels said what they are
-    assert output_info(older) == model.output_info
-    assert safety_quotients(older).as_dict() == safety_quotients(back).as_dict()
+    older.output_info = []  # a file that does not say what its channels are: refused, not guessed from names
+    with pytest.raises(ValueError, match="does not say what its output channels are"):
+        output_info(older)
 
 
 def test_default_output_interval_keeps_a_300_s_run_under_50_mb():

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import hand_roles, moving
 
 import railsim
 import railsim.plots as plots
@@ -144,11 +145,15 @@ def _sine_result(f=2.3, phase=0.4, amplitude=4e-3, h=1e-3, t_end=10.0, names=("y
     """Every state in ``names`` a sinusoid with its velocity ``d<name>`` (exact), sampled every ``h`` s."""
     t = np.arange(0.0, t_end + 0.5 * h, h)
     w = 2 * np.pi * f
-    cols, state_names = [], []
+    cols, state_names, roles = [], [], []
     for k, n in enumerate(names):
         cols += [amplitude * np.sin(w * t + phase + k), amplitude * w * np.cos(w * t + phase + k)]
         state_names += [n, "d" + n]
-    return SimulationResult(t, np.column_stack(cols), state_names, "ok", "", params={"V": 100 / 3.6})
+        dof, _, body = n.partition("_")
+        roles += moving(n, body, dof, "rad" if dof == "psi" else "m")
+    bodies = tuple((b, "wheelset") for b in dict.fromkeys(r[2] for r in roles))
+    roles = hand_roles(*roles, bodies=bodies)
+    return SimulationResult(t, np.column_stack(cols), state_names, "ok", "", params={"V": 100 / 3.6}, roles=roles)
 
 
 def test_time_histories_have_a_zoom_on_the_last_half_second_with_units(tmp_path):
@@ -212,7 +217,13 @@ def test_other_states_are_interpolated_at_the_crossing():
     om = 2 * np.pi * f
     t = np.arange(0.0, 5.0 + 0.5 * h, h)
     x = np.column_stack([np.sin(om * t), om * np.cos(om * t), np.cos(om * t), -om * np.sin(om * t), np.sin(2 * om * t)])
-    res = SimulationResult(t, x, ["y_w1", "dy_w1", "z_c", "dz_c", "y_hxL1"], "ok", "")
+    roles = hand_roles(
+        *moving("y_w1", "w1", "y", "m"),
+        *moving("z_c", "c", "z", "m"),
+        ("y_hxL1", "internal", "c", "F_yhxL1", "m"),
+        bodies=(("w1", "wheelset"), ("c", "car_body")),
+    )
+    res = SimulationResult(t, x, ["y_w1", "dy_w1", "z_c", "dz_c", "y_hxL1"], "ok", "", roles=roles)
     tc, xc = poincare_crossings(res)
     np.testing.assert_allclose(xc[:, 2], np.cos(om * tc), atol=1e-9)
     np.testing.assert_allclose(xc[:, 3], -om * np.sin(om * tc), atol=1e-6)

@@ -11,7 +11,8 @@ import pytest
 from conftest import SPECS
 
 from modelgen.derive import derive
-from modelgen.spec import MAX_NAME_LENGTH, MAX_SPEC_BYTES, SpecError, SpecWarning, load_spec
+from modelgen.spec import SpecError, SpecWarning, load_spec
+from modelgen.spec_types import MAX_NAME_LENGTH, MAX_SPEC_BYTES
 
 SMALL = SPECS / "single_wheelset.toml"
 PAPER = SPECS / "paper.toml"
@@ -105,6 +106,59 @@ def _error(path: Path, *, derived: bool = False) -> str:
 def test_bad_spec_fails_with_one_line_naming_file_element_field(tmp_path, old, new, expected):
     msg = _error(_variant(tmp_path, old, new), derived=True)
     assert msg.startswith(expected), msg
+
+
+def test_bodies_declare_their_roles_and_bogies():
+    spec = load_spec(PAPER)
+    roles = {b.name: (b.role, b.bogie) for b in spec.bodies.values()}
+    assert roles == {
+        "w1": ("wheelset", "f1"),
+        "w2": ("wheelset", "f1"),
+        "w3": ("wheelset", "f2"),
+        "w4": ("wheelset", "f2"),
+        "f1": ("frame", None),
+        "f2": ("frame", None),
+        "c": ("car_body", None),
+    }
+    assert load_spec(SMALL).bodies["ground"].role == "fixed"  # a body without DOFs
+
+
+@pytest.mark.parametrize(
+    "old, new, expected",
+    [
+        (
+            'role = "frame"\n',
+            "",
+            "bad_paper.toml: body 'f1': field 'role' is missing (one of wheelset, frame, car_body)",
+        ),
+        ('role = "car_body"', 'role = "carbody"', "bad_paper.toml: body 'c', field 'role': 'carbody' is not one of"),
+        (
+            'role = "car_body"',
+            'role = "fixed"',
+            "bad_paper.toml: body 'c', field 'role': 'fixed' but the body has DOFs",
+        ),
+        (
+            'bogie = "f{n}"',
+            'bogie = "c"',
+            "bad_paper.toml: body 'w1', field 'bogie': 'c' is not a body of role 'frame'",
+        ),
+        ('bogie = "f{n}"', 'bogie = "f{i}"', "bad_paper.toml: body 'w3', field 'bogie': 'f3' is not a body of role"),
+        ('role = "frame"', 'role = "frame"\nbogie = "f1"', "bad_paper.toml: body 'f1', field 'bogie': only a wheelset"),
+        (
+            'role = "wheelset"',
+            'role = "frame"',
+            "bad_paper.toml: body 'w1', field 'bogie': only a wheelset names its bogie",
+        ),
+    ],
+)
+def test_bad_roles_fail_in_one_line(tmp_path, old, new, expected):
+    msg = _error(_variant(tmp_path, old, new, source=PAPER))
+    assert msg.startswith(expected), msg
+
+
+def test_a_contact_on_a_body_that_is_not_a_wheelset_is_refused(tmp_path):
+    msg = _error(_variant(tmp_path, 'role = "wheelset"', 'role = "car_body"'))
+    assert msg.startswith("bad_wheelset.toml: element 'contact', field 'wheelset': body 'w' has role 'car_body'"), msg
 
 
 # -- 1. {index} fields are a plain substitution of the family's index variables ---------------
@@ -516,8 +570,12 @@ def test_unused_parameter_and_table_warn_in_one_line(tmp_path):
     messages = [str(w.message) for w in record]
     assert messages == [
         "bad_wheelset.toml: parameter 'U' is not used by any expression or element "
-        "(declare it runtime = true if only the Python layer reads it)"
+        "(declare it runtime = true if only the Python layer reads it, record = true if nothing does)"
     ]
+    recorded = _variant(tmp_path, "W = {", 'U = { value = 1.0, unit = "m", record = true }\nW = {')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpecWarning)
+        assert load_spec(recorded).parameters["U"].record  # declared for the record: no warning
     path = _variant(
         tmp_path, "[[quantity]]", '[[table]]\nname = "spare"\nkind = "pwl"\nx = [0, 1]\ny = [0, 1]\n\n[[quantity]]'
     )

@@ -272,19 +272,46 @@ def _write(work: Path, data: dict[str, Any], name: str) -> Path:
 
 
 def _load_or_refuse(path: Path, *, derived: bool) -> str | None:
-    """Load (and derive) `path`; the error message if refused, ``None`` if accepted."""
+    """Load (and derive) `path`; the error message if refused, ``None`` if accepted (and then sound)."""
     with warnings.catch_warnings(record=True) as caught, _deadline():
         warnings.simplefilter("always", SpecWarning)
         try:
             spec = load_spec(path)
-            if derived:
-                derive(spec)
+            derivation = derive(spec) if derived else None
         except SpecError as exc:
             return _one_line(exc)
     for w in caught:
         if issubclass(w.category, SpecWarning):
             assert "\n" not in str(w.message), str(w.message)
+    _assert_sound(spec, derivation)
     return None
+
+
+def _assert_sound(spec, derivation) -> None:
+    """What an accepted spec guarantees: finite defaults, positive masses and inertias (of a body with DOFs),
+    known bodies, and
+    (derived) one equation per DOF and one state per position, velocity and damper."""
+    defaults = {p.symbol: p.value for p in spec.parameters.values()}
+    assert all(math.isfinite(p.value) for p in spec.parameters.values()), "a non-finite default was accepted"
+    for body in spec.bodies.values():
+        for what, value in [("mass", body.mass), *((f"inertia {k}", v) for k, v in body.inertia.items())]:
+            number = complex(sp.sympify(value).subs(defaults))
+            positive = number.real > 0 or (number.real == 0 and not body.dofs)  # a body without DOFs may be massless
+            assert number.imag == 0 and positive and math.isfinite(number.real), (
+                f"body {body.name!r}: {what} = {number} was accepted"
+            )
+    known = set(spec.bodies)
+    for element in spec.elements:
+        for key in ("from", "to"):
+            point = element.fields.get(key)
+            if point is not None and hasattr(point, "body"):
+                assert point.body in known, f"element {element.name!r}: unknown body {point.body!r} was accepted"
+    if derivation is not None:
+        n_dofs = sum(len(b.dofs) for b in spec.bodies.values())
+        assert len(derivation.positions) == len(derivation.velocities) == n_dofs
+        assert len(derivation.equations) == n_dofs
+        n_series = sum(1 for e in spec.elements if e.kind == "series_damper")
+        assert len(derivation.internal) == n_series
 
 
 def test_writer_round_trips_the_shipped_specs():

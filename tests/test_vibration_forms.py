@@ -24,6 +24,7 @@ from railsim.state_roles import StateRoles, state_roles, vehicle_dofs
 NAMES = ("y_w1", "y_w3", "y_f1", "psi_w1", "phi_c")
 AMPS = np.array([4e-3, 1.5e-3, 3e-3, 2e-3, 0.4e-3])  # [m] and [rad]
 PHASES = np.radians([30.0, -150.0, 100.0, 179.0, -60.0])
+UNITS = ("m", "m", "m", "rad", "rad")
 F0 = 20.8317  # [Hz], between FFT bins of the 20 s record
 
 
@@ -58,7 +59,7 @@ def test_amplitudes_and_phases_of_a_synthetic_form(method):
     assert _angle_error_deg(form.phase, PHASES).max() < 1.0  # referred to t = 0 although t starts at 5 s
     assert list(form.numbers) == [1, 3, 5, 8, 16]  # the paper's, from the vehicle's state roles
     assert list(form.rotation) == [False, False, False, True, True]
-    bare = vibration_form(t, X, NAMES, F0 + 0.02, **kw)  # arrays without their model: units from the names
+    bare = vibration_form(t, X, NAMES, F0 + 0.02, units=UNITS, **kw)  # arrays without their model
     np.testing.assert_array_equal(bare.amplitude, form.amplitude)
     assert list(bare.rotation) == list(form.rotation) and set(bare.numbers) == {None}
 
@@ -74,16 +75,19 @@ def test_hann_form_is_the_peak_frequency_estimate_on_the_reference_dof():
 
 def test_a_result_and_its_window_give_the_same_form_as_the_arrays():
     t, X = _synthetic(duration=30.0, t0=0.0)
-    res = SimulationResult(t=t, x=X, state_names=list(NAMES), status="ok", message="")
+    roles = StateRoles.plain(NAMES, UNITS)
+    res = SimulationResult(t=t, x=X, state_names=list(NAMES), status="ok", message="", roles=roles)
     from_result = vibration_form(None, res, ["y_f1", "psi_w1"], F0, window=10.0)
     sel = t >= t[-1] - 10.0
-    from_arrays = vibration_form(t[sel], X[sel][:, [2, 3]], ["y_f1", "psi_w1"], F0)
+    from_arrays = vibration_form(t[sel], X[sel][:, [2, 3]], ["y_f1", "psi_w1"], F0, units=("m", "rad"))
     np.testing.assert_allclose(from_result.amplitude, from_arrays.amplitude, rtol=1e-12)
     np.testing.assert_allclose(from_result.phase, from_arrays.phase, atol=1e-12)
     with pytest.raises(ValueError, match="uniformly"):
-        vibration_form(t[::-1], X, NAMES, F0)
+        vibration_form(t[::-1], X, NAMES, F0, units=UNITS)
     with pytest.raises(ValueError, match="columns"):
-        vibration_form(t, X[:, :2], NAMES, F0)
+        vibration_form(t, X[:, :2], NAMES, F0, units=UNITS)
+    with pytest.raises(ValueError, match="units="):
+        vibration_form(t, X, NAMES, F0)  # samples of no model: their units are not guessed from the names
 
 
 @functools.cache

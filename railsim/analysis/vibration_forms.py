@@ -47,7 +47,7 @@ import numpy as np
 
 from railsim.analysis.combinations import combination_peaks, peak_frequency
 from railsim.analysis.signals import hann_coefficients, harmonics, spectrum
-from railsim.state_roles import is_rotation, roles_from_names, state_roles, vehicle_dofs
+from railsim.state_roles import StateRoles, is_rotation, state_roles, vehicle_dofs
 
 #: SI units of the DOFs of a vibration form: translations and rotations.
 FORM_UNITS = ("m", "rad")
@@ -87,8 +87,7 @@ class VibrationForm:
         "rotation": (dof or None, A_ref [rad]), "phase": (dof or None, α_ref [rad])}``.
     units : tuple of str
         SI unit of each DOF, ``m`` (a translation) or ``rad`` (a rotation),
-        from the model's state roles (keyword only); when not given, those
-        the names imply (:func:`railsim.state_roles.roles_from_names`).
+        from the model's state roles (keyword only, required).
     numbers : tuple of int or None
         The paper's number of each DOF (:func:`railsim.state_roles.vehicle_dofs`),
         None for a DOF outside them; all None when not given.
@@ -110,9 +109,6 @@ class VibrationForm:
         if amp.size != len(self.names) or ph.size != len(self.names):
             raise ValueError("names, amplitude and phase must have the same length")
         units = tuple(str(u) for u in self.units)
-        if not units:
-            implied = roles_from_names(self.names)
-            units = tuple(implied.unit(n) for n in self.names)
         if len(units) != len(self.names):
             raise ValueError("names and units must have the same length")
         odd = [f"{n} [{u}]" for n, u in zip(self.names, units) if u not in FORM_UNITS]
@@ -264,6 +260,7 @@ def vibration_form(
     also=(),
     label: str = "",
     states=None,
+    units=None,
 ) -> VibrationForm:
     """Amplitude and phase of each DOF's harmonic component at one frequency.
 
@@ -299,10 +296,10 @@ def vibration_form(
         Stored on the form.
     states : model, result or StateRoles, optional
         Whose states ``names`` are (their units and the paper's numbering,
-        :func:`railsim.state_roles.state_roles`); by default the result's,
-        and for an array of samples the units its ``names`` imply
-        (:func:`railsim.state_roles.roles_from_names`, the fallback for
-        states without their model), without the paper's numbers.
+        :func:`railsim.state_roles.state_roles`); by default the result's.
+    units : sequence of str, optional
+        For array samples without ``states``: the SI unit of each column,
+        ``m`` or ``rad`` (the form then has no paper numbers).
 
     Returns
     -------
@@ -316,11 +313,11 @@ def vibration_form(
         is out of range, or array samples come with neither names nor states.
     """
     if states is None and not _is_result(X_or_result):
-        if names is None:
-            raise ValueError("give names= (the columns of the samples) or states= with array samples")
+        if names is None or units is None:
+            raise ValueError("array samples need names= (their columns) and units= (m or rad each), or states=")
         names = tuple([names] if isinstance(names, str) else names)
-        roles = roles_from_names(names)  # array samples without their model: the naming fallback
-        numbering: tuple[str, ...] = ()  # a subset of the states cannot say the paper's numbers
+        roles = StateRoles.plain(names, [units] if isinstance(units, str) else units)
+        numbering: tuple[str, ...] = ()  # samples of no model cannot say the paper's numbers
     else:
         roles = state_roles(X_or_result if states is None else states)
         numbering = vehicle_dofs(roles)
