@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from modelgen.errors import BuildError
 from modelgen.flags import COMPILE_ARGS, DEFAULT_CHUNK, LINK_ARGS
 
 if TYPE_CHECKING:  # SymPy is imported only to emit code, not to load a cached model
@@ -53,14 +54,6 @@ MODEL_HEADER = RUNTIME_DIR / "rt_model.h"
 
 #: Bump when the layout of generated code changes.
 CODEGEN_VERSION = "2"
-
-
-class BuildError(RuntimeError):
-    """Compilation of a generated model failed (message holds the compiler output)."""
-
-
-class StaleModelError(BuildError):
-    """``generated/`` does not match what it was generated from: run ``make generate``."""
 
 
 @dataclass(frozen=True)

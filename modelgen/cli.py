@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from modelgen.command import OneLineParser
+from modelgen.errors import BuildError, ModelInputError
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -48,13 +49,11 @@ EXIT_BUILD = 5
 
 
 def _classify(exc: BaseException) -> int | None:
-    """Exit status of an expected failure: a bad spec or input file (3), a failed build (5)."""
-    from modelgen.build import BuildError
-    from modelgen.spec import SpecError
-
+    """Exit status of an expected failure (:mod:`modelgen.errors`): a bad spec or input file (3), a failed
+    build (5); None for a bug."""
     if isinstance(exc, BuildError):
         return EXIT_BUILD
-    if isinstance(exc, SpecError | ValueError | KeyError | OSError):
+    if isinstance(exc, ModelInputError | OSError):
         return EXIT_SPEC
     return None
 

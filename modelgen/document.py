@@ -18,6 +18,7 @@ import sympy as sp
 
 from modelgen.derive import Derivation
 from modelgen.elements import Latex, WheelRailContact, element_kind
+from modelgen.errors import UnknownNameError
 from modelgen.runtime_functions import CbrtPos, PwlFunction, SatEps, TableChannel
 
 _GREEK = {"phi", "psi", "beta", "theta", "delta", "xi", "eps", "mu", "nu", "rho", "eta", "zeta", "lambda"}
@@ -208,7 +209,7 @@ def show(d: Derivation, body: str | None = None, latex: bool = False) -> str:
     bodies = [body] if body else list(d.spec.bodies)
     unknown = [b for b in bodies if b not in d.spec.bodies]
     if unknown:
-        raise KeyError(f"unknown body {unknown[0]!r} (bodies: {', '.join(d.spec.bodies)})")
+        raise UnknownNameError(f"unknown body {unknown[0]!r} (bodies: {', '.join(d.spec.bodies)})")
     out = []
     for b in bodies:
         out.append(f"# {d.spec.bodies[b].label} ({b})")

@@ -103,6 +103,8 @@ from types import MappingProxyType
 
 import sympy
 
+from modelgen.errors import ModelInputError
+
 __all__ = [
     "DEFAULT_FUNCTIONS",
     "MAX_EXACT_EXPONENT",
@@ -188,7 +190,7 @@ def _quote(token: str) -> str:
     return repr(token)
 
 
-class ExpressionError(ValueError):
+class ExpressionError(ModelInputError):
     """One-line, human-readable message naming where the expression came from,
     the offending token and its column.
 

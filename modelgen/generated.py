@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from modelgen.channels import CONTACT_CHANNELS
+from modelgen.errors import SpecError
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_SPEC = PACKAGE_DIR / "vehicles" / "paper.toml"
@@ -106,7 +107,7 @@ class SpecSource:
             from modelgen.spec import load_spec
 
             load_spec(self.path)
-            raise ValueError(f"{self.path}: [model] name must be an identifier")
+            raise SpecError(f"{self.path}: [model] name must be an identifier")
         return name
 
 
@@ -424,7 +425,7 @@ def check_generated(out_dir: Path = DEFAULT_OUT, spec_path: Path = DEFAULT_SPEC)
     out_dir, spec_path = Path(out_dir), Path(spec_path)
     problem, fingerprint = _generated_problem(out_dir, spec_path)
     if problem:
-        from modelgen.build import StaleModelError  # imported only here: modelgen.build imports SymPy
+        from modelgen.errors import StaleModelError
 
         raise StaleModelError(f"{problem}; run `make generate` (or `modelgen build`) to regenerate {out_dir}")
     return fingerprint
@@ -521,5 +522,5 @@ def compile_generated(
     check_generated(out_dir, Path(spec_path))
     source = SpecSource.read(spec_path)
     if source.name != name:
-        raise ValueError(f"{spec_path} is the spec of model {source.name!r}, not {name!r}")
+        raise SpecError(f"{spec_path} is the spec of model {source.name!r}, not {name!r}")
     return compile_spec(source, out_dir, verbose=verbose)

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from modelgen.errors import ModelInputError, UnknownNameError
+
 if TYPE_CHECKING:
     from modelgen._runtime import Library
 
@@ -39,7 +41,7 @@ class Parameters(Mapping[str, float]):
         try:
             return self._index[key]
         except KeyError:
-            raise KeyError(f"model {self._owner!r} has no parameter {key!r}") from None
+            raise UnknownNameError(f"model {self._owner!r} has no parameter {key!r}") from None
 
     def __getitem__(self, key: str) -> float:
         return float(self._vector[self._position(key)])
@@ -117,10 +119,10 @@ class CompiledODE:
             try:
                 k = self._param_index[key]
             except KeyError:
-                raise KeyError(f"model {self.name!r} has no parameter {key!r}") from None
+                raise UnknownNameError(f"model {self.name!r} has no parameter {key!r}") from None
             x = float(value)
             if not np.isfinite(x):
-                raise ValueError(f"parameter {key!r} of model {self.name!r} must be finite, got {value!r}")
+                raise ModelInputError(f"parameter {key!r} of model {self.name!r} must be finite, got {value!r}")
             v[k] = x
         return v
 
@@ -133,7 +135,7 @@ class CompiledODE:
             return self._overridden(self.p, p)
         v = np.asarray(p, dtype=float).ravel()
         if v.shape != self.p.shape:
-            raise ValueError(f"p must have {self.p.size} entries (model {self.name!r}), got {v.size}")
+            raise ModelInputError(f"p must have {self.p.size} entries (model {self.name!r}), got {v.size}")
         return v
 
     def with_params(self, params: Mapping[str, float] | None = None, **overrides: float):
@@ -156,7 +158,7 @@ class CompiledODE:
         try:
             return self._state_index[name]
         except KeyError:
-            raise KeyError(f"model {self.name!r} has no state {name!r}") from None
+            raise UnknownNameError(f"model {self.name!r} has no state {name!r}") from None
 
     def rhs(self, t: float, x: np.ndarray, p=None) -> np.ndarray:
         """Right-hand side dx/dt at time ``t`` [s] and state ``x`` (parameters ``p``: see :meth:`vector`)."""

@@ -24,6 +24,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import sympy as sp
 
 from modelgen.build import cached_build
+from modelgen.errors import ModelInputError
 from modelgen.expr import DEFAULT_FUNCTIONS, ExpressionError, check_expression, parse_expression, short_text
 from modelgen.model import CompiledODE
 from modelgen.system import ExplicitSystem
@@ -51,18 +52,18 @@ def _name(name: object, what: str, where: str = "build_ode") -> str:
     """Check a name (str or Symbol) and return it as text."""
     text = name.name if isinstance(name, sp.Symbol) else name
     if not isinstance(text, str):
-        raise ValueError(f"{where}: {what} name {_show(text)} is not a string")
+        raise ModelInputError(f"{where}: {what} name {_show(text)} is not a string")
     if not _IDENT.fullmatch(text):
-        raise ValueError(f"{where}: {what} name {_show(text)} is not a valid identifier")
+        raise ModelInputError(f"{where}: {what} name {_show(text)} is not a valid identifier")
     if len(text) > MAX_NAME_LENGTH:
-        raise ValueError(f"{where}: {what} name {_show(text)} is longer than {MAX_NAME_LENGTH} characters")
+        raise ModelInputError(f"{where}: {what} name {_show(text)} is longer than {MAX_NAME_LENGTH} characters")
     return text
 
 
 def _sequence(value: object, what: str, where: str) -> list:
     """A list of the items of `value`, which must be a list, tuple or other non-string iterable."""
     if isinstance(value, str | bytes) or not isinstance(value, Iterable):
-        raise ValueError(f"{where}: {what} must be a list, got {type(value).__name__}")
+        raise ModelInputError(f"{where}: {what} must be a list, got {type(value).__name__}")
     return list(value)
 
 
@@ -154,15 +155,17 @@ def build_ode(
     if isinstance(params, Mapping):
         for key, value in params.items():
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
-                raise ValueError(f"{where}: default of parameter {key!r} must be a finite number, got {_show(value)}")
+                raise ModelInputError(
+                    f"{where}: default of parameter {key!r} must be a finite number, got {_show(value)}"
+                )
             defaults[key] = float(value)
     t = sp.Symbol(_name(time, "time", where), real=True)
     table: dict[str, sp.Symbol] = {s.name: s for s in (*state_syms, *param_syms, t)}
     if len(table) != len(state_syms) + len(param_syms) + 1:
-        raise ValueError(f"{where}: state, parameter and time names must be distinct")
+        raise ModelInputError(f"{where}: state, parameter and time names must be distinct")
     rhs_list = _sequence(rhs, "rhs", where)
     if len(rhs_list) != len(state_syms):
-        raise ValueError(f"{where}: {len(rhs_list)} right-hand sides for {len(state_syms)} states")
+        raise ModelInputError(f"{where}: {len(rhs_list)} right-hand sides for {len(state_syms)} states")
     exprs: list[sp.Expr] = []
     for s, r in zip(state_syms, rhs_list):
         rhs_where = f"{where}: rhs of {s.name}"

@@ -18,7 +18,10 @@ from typing import Any
 
 import sympy as sp
 
+from modelgen.errors import SpecError, SpecWarning
 from modelgen.expr import DEFAULT_FUNCTIONS
+
+__all__ = ["SpecError", "SpecWarning"]  # defined in modelgen.errors, part of what a spec is
 
 AXES = ("x", "y", "z")
 #: Body coordinates: translations along and rotations about the track axes.
@@ -58,14 +61,6 @@ BODY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]*")
 SUFFIX = re.compile(r"[A-Za-z0-9_]*")
 INDEX_FIELD = re.compile(r"\{([^{}]*)\}")
 SHOWN = 40
-
-
-class SpecError(ValueError):
-    """A spec is invalid; the message is one line naming file, element and field."""
-
-
-class SpecWarning(UserWarning):
-    """A spec is valid but probably not what was meant (e.g. an unused parameter)."""
 
 
 @dataclass(frozen=True)

@@ -69,6 +69,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from railsim.errors import InputError
+
 #: The kinds of attractor a trajectory is classified as.
 ATTRACTOR_KINDS = ("equilibrium", "periodic", "quasi-periodic", "chaotic", "flange-bounded", "diverged", "wheel-lift")
 #: The kinds that are hunting: bounded self-excited motions.
@@ -249,7 +251,7 @@ def classify(
     if status in _STATUS_KIND:
         return verdict(_STATUS_KIND[status], _STATUS_NOTE[status])
     if status not in ("ok",):
-        raise ValueError(f"member {member}: cannot classify a run with status {status!r}")
+        raise InputError(f"member {member}: cannot classify a run with status {status!r}")
     rng = result.section_range[member][1:]
     times = result.section_t[member]
     record = 0.5 * (result.record_max[member] - result.record_min[member])

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.attractors import Attractor
+from railsim.errors import InputError
 from railsim.hunting import EnsembleSettings, Member, run_members, start_members
 from railsim.state_roles import wheelset_lateral
 
@@ -349,7 +350,7 @@ def bifurcation_diagram(
     settings = settings or _Settings()
     speeds = np.unique(np.asarray(speeds, dtype=float))
     if speeds.size < 2:
-        raise ValueError("bifurcation_diagram: need at least two speeds")
+        raise InputError("bifurcation_diagram: need at least two speeds")
     notes: list[str] = []
     _log(progress, "the equilibrium on the grid and the linear critical speed ...")
     sweep = eigen_sweep(model, "V", speeds)

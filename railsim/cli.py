@@ -17,6 +17,7 @@ import tomllib
 from pathlib import Path
 
 from modelgen.command import OneLineParser
+from modelgen.errors import BuildError, ModelInputError
 from railsim.errors import (
     EXIT_BUILD,
     EXIT_INPUT,
@@ -826,17 +827,15 @@ def _notices_as_lines(where: str) -> None:
 
 
 def exit_status(exc: BaseException) -> int | None:
-    """Exit status of an expected failure (see :mod:`railsim.errors`); None for a bug."""
-    from modelgen.build import BuildError
-    from modelgen.spec import SpecError
-
+    """Exit status of an expected failure (:mod:`railsim.errors`, :mod:`modelgen.errors`; an unreadable or
+    unwritable file, memory); None for a bug (any other exception, a bare ``ValueError`` included)."""
     if isinstance(exc, UsageError):
         return EXIT_USAGE
     if isinstance(exc, BuildError):
         return EXIT_BUILD
     if isinstance(exc, NumericalError):
         return EXIT_NUMERICAL
-    if isinstance(exc, InputError | SpecError | ValueError | KeyError | OSError | MemoryError):
+    if isinstance(exc, InputError | ModelInputError | OSError | MemoryError):
         return EXIT_INPUT
     return None
 

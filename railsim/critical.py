@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.analysis.signals import crossing_frequency
-from railsim.errors import NumericalError
+from railsim.errors import InputError, NumericalError
 from railsim.state_roles import StateRoles, bogie_dofs, leading_wheelset_lateral, state_roles
 
 # The lateral displacements reported at every point (the paper's Fig. 8) are those of the model's state roles
@@ -62,7 +62,7 @@ def bogie_disturbance(model, x_eq, *, lateral: float = 7e-3, yaw: float = 3e-3, 
     dofs = bogie_dofs(model)
     for b in bogies:
         if b not in dofs:
-            raise ValueError(f"no bogie {b}: the model has {len(dofs)}")
+            raise InputError(f"no bogie {b}: the model has {len(dofs)}")
         ys, psis = dofs[b]
         for name in ys:
             x[model.state_index(name)] += lateral
@@ -316,7 +316,7 @@ def path_following(
     """
     speeds = np.asarray(speeds, dtype=float)
     if speeds.size < 1 or np.any(np.diff(speeds) >= 0):
-        raise ValueError("path_following: speeds must be a non-empty decreasing sequence")
+        raise InputError("path_following: speeds must be a non-empty decreasing sequence")
     lead = leading_wheelset_lateral(model)
     branch: list[CycleSample] = []
     x, ref = np.asarray(x_cycle, dtype=float), None
@@ -469,7 +469,7 @@ def ramp(
     """
     r1, r2 = sorted(float(r) for r in rates)
     if not 0 < r1 < r2:
-        raise ValueError("ramp: need two distinct positive rates")
+        raise InputError("ramp: need two distinct positive rates")
     v_end = 0.4 * v_start if v_end is None else v_end
     v1, _, _ = ramp_collapse(model, x_cycle, v_start, v_end, r1, dt=dt)
     _log(progress, f"  ramp {3.6 * r1:.2f} km/h/s: collapse at {3.6 * v1:.2f} km/h")
@@ -581,7 +581,7 @@ def hopf_branch(
 
     crit = linear.critical
     if crit is None:
-        raise ValueError("hopf_branch: the linear analysis has no critical speed")
+        raise InputError("hopf_branch: the linear analysis has no critical speed")
     p = crit.point
     lam = p.eigenvalues[0]
     if not lam.imag > 0:
@@ -879,7 +879,7 @@ def nonlinear_critical_speed(
     from railsim.parameters import MAX_SPEED
 
     if method not in (*METHODS, "all"):
-        raise ValueError(f"method must be one of {', '.join(METHODS)} or all, got {method!r}")
+        raise InputError(f"method must be one of {', '.join(METHODS)} or all, got {method!r}")
     settings = settings or EnsembleSettings()
     highest = MAX_SPEED if highest is None else highest
     notes: list[str] = []

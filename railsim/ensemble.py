@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from railsim.errors import InputError, UnknownNameError
+
 #: Member status codes of the runtime (rt.h, RT_ENS_*), by name.
 STATUS_NAMES = ("ok", "diverged", "flange", "wheel-lift", "max-steps", "step-size")
 
@@ -48,9 +50,9 @@ def default_threads(members: int) -> int:
         try:
             n = int(env)
         except ValueError:
-            raise ValueError(f"RAILSIM_THREADS={env!r}: expected a whole number of threads >= 1") from None
+            raise InputError(f"RAILSIM_THREADS={env!r}: expected a whole number of threads >= 1") from None
         if n < 1:
-            raise ValueError(f"RAILSIM_THREADS={env!r}: expected a whole number of threads >= 1")
+            raise InputError(f"RAILSIM_THREADS={env!r}: expected a whole number of threads >= 1")
     else:
         try:
             n = len(os.sched_getaffinity(0))
@@ -99,12 +101,12 @@ class Watch:
 
     def __post_init__(self) -> None:
         if self.section_direction not in (-1, 0, 1):
-            raise ValueError(f"section_direction must be -1, 0 or +1, got {self.section_direction!r}")
+            raise InputError(f"section_direction must be -1, 0 or +1, got {self.section_direction!r}")
         if self.check_every < 1:
-            raise ValueError(f"check_every must be >= 1, got {self.check_every!r}")
+            raise InputError(f"check_every must be >= 1, got {self.check_every!r}")
         for name, v in (("flange_limit", self.flange_limit), ("diverge_limit", self.diverge_limit)):
             if v is not None and not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be positive, got {v!r}")
+                raise InputError(f"{name} must be positive, got {v!r}")
 
 
 @dataclass
@@ -188,20 +190,20 @@ def member_parameters(model, params: Sequence[Mapping[str, float]] | np.ndarray 
     if isinstance(params, np.ndarray):
         arr = np.asarray(params, dtype=float)
         if arr.shape != (members, base.size):
-            raise ValueError(f"params must have shape ({members}, {base.size}), got {arr.shape}")
+            raise InputError(f"params must have shape ({members}, {base.size}), got {arr.shape}")
         P[:, : base.size] = arr
     else:
         rows = list(params)
         if len(rows) != members:
-            raise ValueError(f"params: {len(rows)} parameter sets for {members} members")
+            raise InputError(f"params: {len(rows)} parameter sets for {members} members")
         index = {n: i for i, n in enumerate(model.param_names)}
         for k, row in enumerate(rows):
             for name, value in dict(row).items():
                 if name not in index:
-                    raise KeyError(f"model {model.name!r} has no parameter {name!r}")
+                    raise UnknownNameError(f"model {model.name!r} has no parameter {name!r}")
                 P[k, index[name]] = float(value)
     if not np.all(np.isfinite(P)):
-        raise ValueError("params: every parameter of every member must be finite")
+        raise InputError("params: every parameter of every member must be finite")
     return P
 
 
@@ -283,35 +285,35 @@ def integrate_ensemble(
         :attr:`EnsembleResult.status` says so).
     """
     if method not in ("rk4", "dopri5"):
-        raise ValueError(f"ensemble method must be rk4 or dopri5, got {method!r}")
+        raise InputError(f"ensemble method must be rk4 or dopri5, got {method!r}")
     X = np.array(x0, dtype=float, copy=True, ndmin=2)
     n = model.n_states
     if X.ndim != 2 or X.shape[1] != n or X.shape[0] < 1:
-        raise ValueError(f"x0 must have shape (members, {n}), got {np.shape(x0)}")
+        raise InputError(f"x0 must have shape (members, {n}), got {np.shape(x0)}")
     if not np.all(np.isfinite(X)):
-        raise ValueError("x0: every initial state must be finite")
+        raise InputError("x0: every initial state must be finite")
     if not (np.isfinite(t0) and np.isfinite(t_end) and t_end > t0):
-        raise ValueError(f"need finite t0 < t_end, got t0={t0!r}, t_end={t_end!r}")
+        raise InputError(f"need finite t0 < t_end, got t0={t0!r}, t_end={t_end!r}")
     if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be positive, got {dt!r}")
+        raise InputError(f"dt must be positive, got {dt!r}")
     m = X.shape[0]
     watch = watch or Watch()
     P = member_parameters(model, params, m)
     sv = np.zeros(m) if section_values is None else np.array(section_values, dtype=float).reshape(-1)
     if sv.shape != (m,) or not np.all(np.isfinite(sv)):
-        raise ValueError(f"section_values must hold {m} finite values")
+        raise InputError(f"section_values must hold {m} finite values")
     if section_states is None:
         ss = np.full(m, -1 if watch.section is None else model.state_index(watch.section), dtype=np.intc)
     else:
         ss = np.array([model.state_index(n) for n in section_states], dtype=np.intc)
         if ss.shape != (m,):
-            raise ValueError(f"section_states must name {m} states")
+            raise InputError(f"section_states must name {m} states")
     record_from = t0 if record_from is None else float(record_from)
     if not t0 <= record_from <= t_end:
-        raise ValueError(f"record_from must lie in [t0, t_end], got {record_from!r}")
+        raise InputError(f"record_from must lie in [t0, t_end], got {record_from!r}")
     nsteps_total = int(round((t_end - t0) / dt))
     if method == "rk4" and nsteps_total < 1:
-        raise ValueError(f"dt = {dt} s is longer than the run ({t_end - t0} s)")
+        raise InputError(f"dt = {dt} s is longer than the run ({t_end - t0} s)")
     record_step = int(round((record_from - t0) / dt))
     if max_sections is None:
         max_sections = max(64, int(60 * (t_end - record_from)) + 16)

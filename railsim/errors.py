@@ -1,6 +1,9 @@
 """The error classes of railsim and the exit status of each on the command line.
 
-Every expected failure is reported as one line,
+Every expected failure raises one of these classes (modelgen's own are
+:mod:`modelgen.errors`), and only these map to the statuses below; any
+other exception is an internal error (a bug, exit status 1, "rerun with
+--debug").  Every expected failure is reported as one line,
 ``railsim <command>: error: <file/element/field>: <what is wrong and what to do>``,
 with an exit status per class:
 
@@ -33,6 +36,12 @@ class InputError(ValueError):
 
 class UsageError(InputError):
     """A bad command-line argument (exit status 2)."""
+
+
+class UnknownNameError(InputError, KeyError):
+    """A name that the model or result does not have (a state, a parameter, a factor); also a ``KeyError``."""
+
+    __str__ = ValueError.__str__  # the message as written, not quoted as a KeyError's
 
 
 class NumericalError(RuntimeError):

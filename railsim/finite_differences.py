@@ -16,6 +16,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from railsim.errors import InputError
+
 
 def central_difference_jacobian(
     f: Callable[[float, np.ndarray], np.ndarray],
@@ -69,12 +71,12 @@ def central_difference_jacobian(
     """
     xp = np.array(x, dtype=float)
     if xp.ndim != 1:
-        raise ValueError(f"x must be one-dimensional, got shape {xp.shape}")
+        raise InputError(f"x must be one-dimensional, got shape {xp.shape}")
     h = np.asarray(steps, dtype=float)
     # Python floats: the same sums as NumPy's, with less overhead per column (the benchmarks time this loop)
     h_list = h.tolist() if h.shape == xp.shape else np.broadcast_to(h, xp.shape).tolist()
     if not all(0.0 < hj < math.inf for hj in h_list):
-        raise ValueError("every finite-difference step must be positive and finite")
+        raise InputError("every finite-difference step must be positive and finite")
     x_list = xp.tolist()
     cols = range(xp.size) if columns is None else [int(j) for j in columns]
     f0 = np.asarray(f(t, xp), dtype=float) if second_differences or not cols else None

@@ -67,6 +67,7 @@ import numpy as np
 
 from railsim.attractors import Attractor, classify
 from railsim.ensemble import Watch, integrate_ensemble
+from railsim.errors import InputError
 from railsim.state_roles import bogie_dofs, leading_wheelset_lateral, state_roles, wheelset_lateral
 from railsim.vehicle_checks import FLANGE_LIMIT
 
@@ -149,11 +150,11 @@ class EnsembleSettings:
 
     def __post_init__(self) -> None:
         if self.members < 2:
-            raise ValueError(f"an ensemble needs at least 2 members, got {self.members}")
+            raise InputError(f"an ensemble needs at least 2 members, got {self.members}")
         if not self.refine > 0:
-            raise ValueError(f"refine must be positive [m/s], got {self.refine!r}")
+            raise InputError(f"refine must be positive [m/s], got {self.refine!r}")
         if self.looks < 1:
-            raise ValueError(f"looks must be >= 1, got {self.looks!r}")
+            raise InputError(f"looks must be >= 1, got {self.looks!r}")
 
 
 @dataclass
@@ -666,13 +667,13 @@ def follow_hunting(
     """
     settings = settings or EnsembleSettings()
     if not (step > 0 and lowest < start):
-        raise ValueError("follow_hunting: need step > 0 and lowest < start")
+        raise InputError("follow_hunting: need step > 0 and lowest < start")
     wall = time.perf_counter()
     jitter = np.random.default_rng(settings.jitter) if settings.jitter is not None else None
     looks: list[Look] = []
     if members is None:
         if x_eq is None:
-            raise ValueError("follow_hunting: give x_eq (the equilibrium at start) or members")
+            raise InputError("follow_hunting: give x_eq (the equilibrium at start) or members")
         x_start = np.asarray(x_eq, dtype=float)
         if settings.start_perturbation:
             noise = np.random.default_rng(settings.seed + 2).standard_normal(x_start.size)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railsim.errors import InputError
 from railsim.state_roles import leading_wheelset_lateral
 
 #: The integrators, by the name :func:`railsim.simulate.simulate` takes.
@@ -154,9 +155,9 @@ class IntegrationOptions:
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r} (available: {', '.join(METHODS)})")
+            raise InputError(f"unknown method {self.method!r} (available: {', '.join(METHODS)})")
         if self.method != "rk4" and self.output_dt is None:
-            raise ValueError(f"{self.method} needs an output interval (output_dt)")
+            raise InputError(f"{self.method} needs an output interval (output_dt)")
 
 
 @dataclass(frozen=True)
@@ -234,7 +235,7 @@ def run_rk4(model, x0: np.ndarray, options: IntegrationOptions) -> BackendRun:
     x = x0
     nsteps_total = int(round((t_end - t0) / dt))
     if nsteps_total < 1:
-        raise ValueError(f"dt = {dt} s is longer than the run ({t_end - t0} s)")
+        raise InputError(f"dt = {dt} s is longer than the run ({t_end - t0} s)")
     every = 1 if output_dt is None else max(1, int(round(output_dt / dt)))
     per_chunk = max(every, int(round(options.chunk / dt)) // every * every)
     ts, xs = [np.array([t0])], [x[None, :].copy()]

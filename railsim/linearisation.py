@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railsim.contact.tables import ContactTable
+from railsim.errors import InputError
 from railsim.state_roles import state_roles
 
 #: Half width of the moving average of :func:`smoothed_table` [m] (the mean over ±0.5 mm).
@@ -233,10 +234,10 @@ def smoothed_table(table: ContactTable, half_width: float = SMOOTHING_HALF_WIDTH
     from scipy.ndimage import uniform_filter1d
 
     if not half_width > 0:
-        raise ValueError(f"smoothed_table: half_width must be positive, got {half_width!r}")
+        raise InputError(f"smoothed_table: half_width must be positive, got {half_width!r}")
     k = int(round(half_width / table.dy))
     if 2 * k + 1 > table.y.size:
-        raise ValueError(
+        raise InputError(
             f"smoothed_table: a ±{1e3 * half_width:g} mm window is wider than the table"
             f" ({1e3 * (table.y[-1] - table.y[0]):g} mm)"
         )

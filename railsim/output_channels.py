@@ -13,6 +13,8 @@ Out: :func:`output_info` (one entry per channel, in channel order),
 
 from __future__ import annotations
 
+from railsim.errors import InputError
+
 #: The fields of a channel's entry: what the model records of it (its unit, description and role).
 OUTPUT_FIELDS = ("name", "unit", "description", "quantity", "body", "side", "element")
 #: The fields that say what a channel is (stored as attributes of its variable in result files).
@@ -33,7 +35,7 @@ def output_info(source) -> list[dict]:
     info = list(getattr(source, "output_info", []) or [])
     if [i.get("name") for i in info] == names and all(i.get("quantity") for i in info):
         return info
-    raise ValueError(
+    raise InputError(
         "the result does not say what its output channels are: compute them from its model "
         "(result.compute_outputs()) or save it again with outputs=True"
     )

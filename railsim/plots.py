@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railsim.errors import InputError
 from railsim.state_roles import state_roles
 
 
@@ -681,7 +682,7 @@ def _plot_ready_forms(forms: dict, reference_translation, reference_rotation, re
             out[label] = form
         else:
             if scale_t is None:
-                raise ValueError("give either all forms as measured or all normalised")
+                raise InputError("give either all forms as measured or all normalised")
             out[label] = form.normalised(float(scale_t), float(scale_r), reference_phase)
     return out
 

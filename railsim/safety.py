@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from railsim.errors import InputError
 from railsim.output_channels import channels, element_channels, wheel_channels
 
 #: Derailment-quotient limit (EN 14363, curves).
@@ -165,11 +166,11 @@ def safety_quotients(result, window: float | None = None, model=None) -> SafetyR
     loads = wheel_channels(result, "wheel load")
     axles = {i["body"]: j for j, i in channels(result, "track-shifting force")}
     if not quotients or set(loads) != set(quotients):
-        raise ValueError("the result has no wheel channels (Y/Q): safety quotients need the vehicle's outputs")
+        raise InputError("the result has no wheel channels (Y/Q): safety quotients need the vehicle's outputs")
     p = result.params
     missing = [k for k in ("g", "M_c", "M_f", "M_w") if k not in p]
     if missing:
-        raise ValueError(
+        raise InputError(
             f"the static wheel load needs the parameters g, M_c, M_f and M_w of a car body on two bogies; "
             f"the run has no {', '.join(missing)}"
         )

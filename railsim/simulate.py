@@ -24,6 +24,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from railsim.errors import InputError
 from railsim.integrators import (
     ADAPTIVE_OUTPUT_DT,
     METHODS,
@@ -143,15 +144,15 @@ def simulate(
         Whatever was computed, also when the run stopped early.
     """
     if method not in METHODS:
-        raise ValueError(f"unknown method {method!r} (available: {', '.join(METHODS)})")
+        raise InputError(f"unknown method {method!r} (available: {', '.join(METHODS)})")
     if dt is not None and not dt > 0:
-        raise ValueError(f"dt must be positive, got {dt!r}")
+        raise InputError(f"dt must be positive, got {dt!r}")
     if not (np.isfinite(t_end) and t_end > t0):
-        raise ValueError(f"t_end must be after t0 = {t0} s, got {t_end!r}")
+        raise InputError(f"t_end must be after t0 = {t0} s, got {t_end!r}")
     if output_dt is not None and not output_dt > 0:
-        raise ValueError(f"output_dt must be positive, got {output_dt!r}")
+        raise InputError(f"output_dt must be positive, got {output_dt!r}")
     if method != "rk4" and not (RTOL_RANGE[0] <= rtol < RTOL_RANGE[1] and atol > 0):
-        raise ValueError(
+        raise InputError(
             f"rtol must lie in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}) and atol be positive, got rtol {rtol!r}, "
             f"atol {atol!r} (below 1e-13 the steps shrink to round-off and the run never ends)"
         )
@@ -159,9 +160,9 @@ def simulate(
         model = model.with_params({**dict(params or {}), **overrides})
     x = np.zeros(model.n_states) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x.shape != (model.n_states,):
-        raise ValueError(f"x0 must have {model.n_states} entries, got shape {x.shape}")
+        raise InputError(f"x0 must have {model.n_states} entries, got shape {x.shape}")
     if not np.all(np.isfinite(x)):
-        raise ValueError("x0 must be finite")
+        raise InputError("x0 must be finite")
     options = IntegrationOptions(
         t_end=t_end,
         method=method,

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
+from railsim.errors import InputError
 from railsim.state_roles import leading_wheelset_lateral, state_roles
 
 #: The first part of a run taken as transient in sections and maps (a fraction of the simulated time).
@@ -161,7 +162,7 @@ def poincare_crossings(
         If ``direction`` is not −1, 0 or 1.
     """
     if direction not in (-1, 0, 1):
-        raise ValueError(f"direction must be -1, 0 or 1, got {direction!r}")
+        raise InputError(f"direction must be -1, 0 or 1, got {direction!r}")
     t = np.asarray(result.t, dtype=float)
     g = np.asarray(result.dof(state), dtype=float) - value
     n_states = len(result.state_names)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railsim.errors import InputError, UnknownNameError
 from railsim.output_channels import ROLE_FIELDS
 from railsim.state_roles import StateRoles, state_roles
 
@@ -121,7 +122,7 @@ class SimulationResult:
         try:
             return self.x[:, self.state_names.index(name)]
         except ValueError:
-            raise KeyError(f"no state {name!r} in this result") from None
+            raise UnknownNameError(f"no state {name!r} in this result") from None
 
     # -- derived measures --------------------------------------------------
     def window(self, seconds: float | None) -> np.ndarray:
@@ -193,17 +194,17 @@ class SimulationResult:
         """
         m = self.model if model is None else model
         if m is None:
-            raise ValueError(
+            raise InputError(
                 "this result holds no output channels and no model to compute them: pass the model, "
                 "or save the run with outputs (railsim simulate --outputs)"
             )
         if list(m.state_names) != list(self.state_names):
-            raise ValueError(f"model {m.name!r} does not have the states of this result")
+            raise InputError(f"model {m.name!r} does not have the states of this result")
         if not m.output_names:
-            raise ValueError(f"model {m.name!r} has no output channels")
+            raise InputError(f"model {m.name!r} has no output channels")
         table = getattr(m, "contact_table", None)
         if table is not None and self.attrs.get("contact", table.description) != table.description:
-            raise ValueError(
+            raise InputError(
                 f"the model's contact table ({table.description}) is not the run's ({self.attrs['contact']})"
             )
         run = m.with_params({k: v for k, v in self.params.items() if k in m.params})
@@ -265,7 +266,7 @@ class SimulationResult:
         import xarray as xr
 
         if precision not in ("float64", "float32"):
-            raise ValueError(f"precision must be float64 or float32, got {precision!r}")
+            raise InputError(f"precision must be float64 or float32, got {precision!r}")
         dtype = np.dtype(precision)
         units = self.state_units if len(self.state_units) == len(self.state_names) else [""] * len(self.state_names)
         coords = {"time": ("time", self.t, {"units": "s"}), "state": ("state", list(self.state_names))}

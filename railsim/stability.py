@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment
 
+from railsim.errors import InputError, UnknownNameError
 from railsim.state_roles import is_rotation
 
 
@@ -266,9 +267,9 @@ def eigen_sweep(
     """
     values = np.asarray(values, dtype=float)
     if values.ndim != 1 or values.size < 1:
-        raise ValueError("eigen_sweep: values must be a non-empty 1-D sequence")
+        raise InputError("eigen_sweep: values must be a non-empty 1-D sequence")
     if param not in model.params:
-        raise KeyError(f"model {model.name!r} has no parameter {param!r}")
+        raise UnknownNameError(f"model {model.name!r} has no parameter {param!r}")
     from railsim.equilibrium import EquilibriumError
 
     lin = _Linearisation(model, param, x_eq, equilibrium)
@@ -306,7 +307,7 @@ def _max_real(point) -> float:
     return float(point.eigenvalues.real.max())
 
 
-class NoCrossingError(ValueError):
+class NoCrossingError(InputError):
     """No crossing of the imaginary axis was found: the searched range, and why the search ended.
 
     Attributes
@@ -398,9 +399,9 @@ def critical_value(
         ``extend_to``, in [lo, extend_to]; it carries the range searched.
     """
     if not hi > lo:
-        raise ValueError(f"critical_value: need hi > lo, got [{lo}, {hi}]")
+        raise InputError(f"critical_value: need hi > lo, got [{lo}, {hi}]")
     if n < 2:
-        raise ValueError(f"critical_value: need n >= 2 scan points, got {n}")
+        raise InputError(f"critical_value: need n >= 2 scan points, got {n}")
     from railsim.equilibrium import EquilibriumError
 
     top = hi if extend_to is None else max(hi, float(extend_to))
@@ -427,7 +428,7 @@ def critical_value(
                 f = lambda p: lin.at(p).eigenvalues.real.max()  # noqa: E731
                 return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
             if real[0] >= 0:
-                raise ValueError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
+                raise InputError(f"critical_value: already unstable at {param} = {lo:g} (max Re = {real[0]:.3g})")
         if end >= top:
             break
         new_end = min(2 * end - lo, top)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railsim.equilibrium import EquilibriumError
+from railsim.errors import InputError
 from railsim.linearisation import (
     SMOOTHING_HALF_WIDTH,
     ContactJump,
@@ -299,11 +300,11 @@ def stability_report(
     """
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size < 1 or not (np.all(np.isfinite(speeds)) and speeds[0] > 0):
-        raise ValueError(f"stability_report: speeds must be a non-empty 1-D array of positive speeds, got {speeds!r}")
+        raise InputError(f"stability_report: speeds must be a non-empty 1-D array of positive speeds, got {speeds!r}")
     if np.any(np.diff(speeds) <= 0):
-        raise ValueError("stability_report: speeds must increase")
+        raise InputError("stability_report: speeds must increase")
     if smooth_half_width is not None and not (math.isfinite(smooth_half_width) and smooth_half_width > 0):
-        raise ValueError(f"stability_report: smooth_half_width must be positive [m], got {smooth_half_width!r}")
+        raise InputError(f"stability_report: smooth_half_width must be positive [m], got {smooth_half_width!r}")
 
     sweep = eigen_sweep(model, "V", speeds, stop_at_crossing=first_crossing_only)
     real = sweep.max_real()

@@ -23,6 +23,8 @@ import weakref
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from railsim.errors import InputError, UnknownNameError
+
 #: Kinds of bodies, as a spec's ``role`` field names them (:data:`modelgen.spec.BODY_ROLES` but ``fixed``).
 BODY_KINDS = ("wheelset", "frame", "car_body")
 
@@ -75,7 +77,7 @@ class StateRoles:
         """Roles of states that belong to no declared body (e.g. columns of samples): names and SI units only."""
         names, units = list(names), list(units)
         if len(names) != len(units):
-            raise ValueError(f"{len(names)} names but {len(units)} units")
+            raise InputError(f"{len(names)} names but {len(units)} units")
         info = tuple(
             {"name": n, "kind": "state", "body": "", "dof": "", "unit": str(u), "spin": False}
             for n, u in zip(names, units)
@@ -107,7 +109,7 @@ class StateRoles:
         try:
             return self.info[self._index[name]]
         except KeyError:
-            raise KeyError(f"no state {name!r}") from None
+            raise UnknownNameError(f"no state {name!r}") from None
 
     def unit(self, name: str) -> str:
         """SI unit of state ``name`` ("" when the model does not say)."""
@@ -125,7 +127,7 @@ class StateRoles:
     def bodies(self, kind: str | None = None) -> tuple[str, ...]:
         """The bodies of one kind (:data:`BODY_KINDS`; all for None), in state order."""
         if kind is not None and kind not in BODY_KINDS:
-            raise ValueError(f"body kind must be one of {', '.join(BODY_KINDS)}, got {kind!r}")
+            raise InputError(f"body kind must be one of {', '.join(BODY_KINDS)}, got {kind!r}")
         return tuple(b for b, k in self.body_kinds.items() if kind is None or k == kind)
 
     def positions(
@@ -251,7 +253,7 @@ def leading_wheelset_lateral(source) -> str:
     wheelsets."""
     lateral = wheelset_lateral(source)
     if not lateral:
-        raise KeyError("the model has no wheelset with a lateral displacement")
+        raise UnknownNameError("the model has no wheelset with a lateral displacement")
     return lateral[0]
 
 
@@ -275,7 +277,7 @@ def bogie_dofs(source) -> dict[int, tuple[tuple[str, ...], tuple[str, ...]]]:
 def _position(roles: StateRoles, body: str, dof: str) -> str:
     found = roles.positions(dof, body=body)
     if not found:
-        raise KeyError(f"body {body!r} has no position DOF {dof!r}")
+        raise UnknownNameError(f"body {body!r} has no position DOF {dof!r}")
     return found[0]
 
 

@@ -38,6 +38,7 @@ from railsim.critical import (
     nonlinear_critical_speed,
     path_following,
 )
+from railsim.errors import InputError
 from railsim.state_roles import lateral_displacements, wheelset_lateral
 
 
@@ -87,10 +88,10 @@ class UnsteadyCriticalSpeed:
 def forcing_period(model) -> float:
     """1/f_a [s] of a vehicle with unsteady loads; ValueError when its unsteady loads are switched off."""
     if not model.params["k_unsteady"]:
-        raise ValueError("the vehicle has no unsteady aerodynamic loads: use load_vehicle(aero='unsteady')")
+        raise InputError("the vehicle has no unsteady aerodynamic loads: use load_vehicle(aero='unsteady')")
     f_a = float(model.params["f_a"])
     if not f_a > 0:
-        raise ValueError(f"the frequency of the unsteady loads f_a must be positive, got {f_a!r}")
+        raise InputError(f"the frequency of the unsteady loads f_a must be positive, got {f_a!r}")
     return 1.0 / f_a
 
 
@@ -298,7 +299,7 @@ def unsteady_bifurcation(
     """
     speeds = np.unique(np.asarray(speeds, dtype=float))[::-1]
     if speeds.size < 2:
-        raise ValueError("unsteady_bifurcation: need at least two speeds")
+        raise InputError("unsteady_bifurcation: need at least two speeds")
     P = forcing_period(model)
     branches = hunting_branches(model, float(speeds[0]), forcing_period=P, progress=progress)
     notes: list[str] = []

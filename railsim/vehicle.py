@@ -23,6 +23,7 @@ import numpy as np
 from modelgen.model import CompiledODE
 from railsim.contact.geometry import Track
 from railsim.contact.tables import ContactTable, conical_table
+from railsim.errors import InputError
 from railsim.output_channels import OUTPUT_FIELDS
 
 if TYPE_CHECKING:
@@ -95,10 +96,10 @@ class VehicleModel(CompiledODE):
         ``k_unsteady``) accepts ``none`` only.
         """
         if mode not in AERO_MODES:
-            raise ValueError(f"unknown aerodynamic mode {mode!r} (use none, steady or unsteady)")
+            raise InputError(f"unknown aerodynamic mode {mode!r} (use none, steady or unsteady)")
         if not self.has_aero:
             if mode != "none":
-                raise ValueError(
+                raise InputError(
                     f"model {self.name!r} has no aerodynamic loads (no parameters k_steady, k_unsteady): use aero none"
                 )
             other = copy.copy(self)
@@ -319,7 +320,7 @@ def resolve_contact(
         try:
             lam = float(contact.split(":", 1)[1])
         except ValueError:
-            raise ValueError(f"contact {contact!r}: expected conical:<conicity>, e.g. conical:0.05") from None
+            raise InputError(f"contact {contact!r}: expected conical:<conicity>, e.g. conical:0.05") from None
         return conical_table(
             lam, r0=p["r_0"], a0=p["a_0"], normal_load=p["N_0"], young_modulus=p["E_mod"], poisson=p["nu"]
         )
@@ -329,7 +330,7 @@ def resolve_contact(
         wheel, rail = DEFAULT_PAIR
     elif isinstance(contact, tuple):
         if len(contact) != 2 or not all(isinstance(c, str) and c.strip() for c in contact):
-            raise ValueError(f"contact {contact!r}: expected a (wheel, rail) pair of profile names or files")
+            raise InputError(f"contact {contact!r}: expected a (wheel, rail) pair of profile names or files")
         wheel, rail = (c.strip() for c in contact)
     else:
         wheel, rail = _split_pair(contact)
@@ -393,12 +394,12 @@ def _split_pair(name: str) -> tuple[str, str]:
 
     text = name.strip()
     if not text:
-        raise ValueError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
+        raise InputError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
     for sep in PAIR_SEPARATORS:
         if sep in text:
             wheel, _, rail = text.partition(sep)
             if not wheel.strip() or not rail.strip():
-                raise ValueError(f"contact {name!r}: expected WHEEL{sep}RAIL with a wheel and a rail on either side")
+                raise InputError(f"contact {name!r}: expected WHEEL{sep}RAIL with a wheel and a rail on either side")
             return wheel.strip(), rail.strip()
     if "/" not in text:
         return text, DEFAULT_PAIR[1]
@@ -411,7 +412,7 @@ def _split_pair(name: str) -> tuple[str, str]:
     for i in cuts:
         if _looks_like_file(text[:i]):
             return text[:i], text[i + 1 :]
-    raise ValueError(
+    raise InputError(
         f"contact {name!r}: expected WHEEL/RAIL (e.g. S1002/60E1 or flanged-cone:0.05/60E1) with a known wheel name"
         " or an existing wheel file before a '/'; for file paths write WHEEL::RAIL or use --wheel FILE --rail FILE"
     )

@@ -27,7 +27,8 @@ from conftest import REPO
 
 import modelgen
 import modelgen.build as build
-from modelgen.build import MANIFEST, BuildError, StaleModelError
+from modelgen.build import MANIFEST
+from modelgen.errors import BuildError, StaleModelError
 
 NAME = "cache_victim"
 MODEL = (NAME, ["x"], ["-a*x"], {"a": 1.0})

@@ -335,3 +335,21 @@ def test_hostile_parameter_files_fail_in_one_line(lines, raw, capsys, tmp_path_f
         assert rc == EXIT_INPUT or rc == EXIT_USAGE, err
         assert len(err.strip().splitlines()) == 1, err
     assert files_under(work) == {"p.toml"}
+
+
+def test_only_the_expected_failures_are_bad_input_and_a_bare_value_error_is_a_bug():
+    from modelgen.errors import BuildError, SpecError
+    from modelgen.errors import UnknownNameError as UnknownModelName
+    from modelgen.expr import ExpressionError
+    from railsim.cli import exit_status
+    from railsim.errors import InputError, NumericalError, UnknownNameError, UsageError
+
+    assert exit_status(ValueError("a bug's ValueError")) is None  # internal error, not "bad input"
+    assert exit_status(KeyError("a bug's KeyError")) is None
+    assert exit_status(InputError("bad")) == 3 and exit_status(SpecError("bad spec")) == 3
+    assert exit_status(ExpressionError("unknown symbol 'k'")) == 3
+    assert exit_status(UsageError("bad flag")) == 2 and exit_status(NumericalError("no answer")) == 4
+    assert exit_status(BuildError("cc failed")) == 5 and exit_status(FileNotFoundError(2, "no such file")) == 3
+    for unknown in (UnknownNameError("no state 'y_w9'"), UnknownModelName("no parameter 'K'")):
+        assert isinstance(unknown, KeyError) and str(unknown) == unknown.args[0]  # not quoted as KeyError's are
+        assert exit_status(unknown) == 3

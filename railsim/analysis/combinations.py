@@ -21,6 +21,7 @@ from scipy.optimize import minimize_scalar
 from scipy.signal import find_peaks
 
 from railsim.analysis.signals import hann_coefficients, spectrum
+from railsim.errors import InputError
 
 #: Peaks closer than this many FFT bins to a larger one are taken as part of it: the Hann main lobe spans
 #: ±2 bins and its first two side lobes (at 2.5 and 3.5 bins, −32 and −42 dB) would pass a 1 % threshold.
@@ -148,11 +149,11 @@ def _uniform(t, signal) -> tuple[np.ndarray, np.ndarray]:
     t = np.asarray(t, dtype=float)
     y = np.asarray(signal, dtype=float)
     if t.ndim != 1 or t.shape != y.shape or t.size < 8:
-        raise ValueError("t and signal must be 1-D arrays of the same length >= 8")
+        raise InputError("t and signal must be 1-D arrays of the same length >= 8")
     steps = np.diff(t)
     dt = (t[-1] - t[0]) / (t.size - 1)
     if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt:
-        raise ValueError(
+        raise InputError(
             "t must be uniformly sampled and increasing (steps equal within 1e-6 relative); resample first"
         )
     return t, y
@@ -198,10 +199,10 @@ def peak_frequency(t, signal, f_guess: float, *, width: float | None = None) -> 
     """
     d = _Dtft(t, signal)
     if not 0.0 < f_guess <= d.freqs[-1]:
-        raise ValueError(f"f_guess {f_guess} Hz outside (0, {d.freqs[-1]:g}] Hz")
+        raise InputError(f"f_guess {f_guess} Hz outside (0, {d.freqs[-1]:g}] Hz")
     width = d.df if width is None else float(width)
     if not width > 0:
-        raise ValueError("width must be > 0")
+        raise InputError("width must be > 0")
     near = np.nonzero(np.abs(d.freqs - f_guess) <= max(width, 0.5 * d.df))[0]
     near = near[near > 0]
     if near.size == 0:
@@ -267,13 +268,13 @@ def combination_peaks(t, signal, f_a, *, f_self=None, max_order=4, threshold=0.0
         If the sampling is not uniform or an argument is out of range.
     """
     if not f_a > 0:
-        raise ValueError("f_a must be > 0")
+        raise InputError("f_a must be > 0")
     if f_self is not None and not f_self > 0:
-        raise ValueError("f_self must be > 0 or None")
+        raise InputError("f_self must be > 0 or None")
     if int(max_order) != max_order or max_order < 1:
-        raise ValueError("max_order must be an integer >= 1")
+        raise InputError("max_order must be an integer >= 1")
     if not 0 < threshold < 1:
-        raise ValueError("threshold must be in (0, 1)")
+        raise InputError("threshold must be in (0, 1)")
     max_order = int(max_order)
     d = _Dtft(t, signal)
     tol = LABEL_TOLERANCE_BINS * d.df

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railsim.errors import NumericalError
+from railsim.errors import InputError, NumericalError
 from railsim.stability import neutral_states
 
 
@@ -94,9 +94,9 @@ class TangentFlow:
         max_steps: int = 2_000_000,
     ) -> None:
         if method not in ("dopri5", "rk4"):
-            raise ValueError(f"TangentFlow: method must be dopri5 or rk4, got {method!r}")
+            raise InputError(f"TangentFlow: method must be dopri5 or rk4, got {method!r}")
         if not dt > 0:
-            raise ValueError(f"TangentFlow: dt must be positive, got {dt!r}")
+            raise InputError(f"TangentFlow: dt must be positive, got {dt!r}")
         self.model = model
         self.n = model.n_states
         self.neutral = neutral_states(model)

@@ -29,22 +29,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from railsim.analysis.signals import crossing_frequency
+from railsim.errors import InputError
 
 
 def _whole_periods(t: np.ndarray, period: float) -> tuple[int, int]:
     """(samples per period M, whole periods K) of a uniform record of ``period``."""
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 3:
-        raise ValueError("the record needs at least three samples")
+        raise InputError("the record needs at least three samples")
     h = (t[-1] - t[0]) / (t.size - 1)
     if not np.allclose(np.diff(t), h, rtol=1e-6, atol=0.0):
-        raise ValueError("the record must be sampled uniformly")
+        raise InputError("the record must be sampled uniformly")
     M = round(period / h)
     if M < 2 or abs(M * h - period) > 1e-6 * period:
-        raise ValueError(f"the sample spacing {h:.6g} s does not divide the forcing period {period:.6g} s")
+        raise InputError(f"the sample spacing {h:.6g} s does not divide the forcing period {period:.6g} s")
     K = (t.size - 1) // M
     if K < 2:
-        raise ValueError(f"the record ({t[-1] - t[0]:.6g} s) holds fewer than two forcing periods of {period:.6g} s")
+        raise InputError(f"the record ({t[-1] - t[0]:.6g} s) holds fewer than two forcing periods of {period:.6g} s")
     return M, K
 
 

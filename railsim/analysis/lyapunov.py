@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.analysis.flow import FlowError
+from railsim.errors import InputError
 from railsim.stability import neutral_states
 
 #: At most this many rows of convergence history are kept.
@@ -185,16 +186,16 @@ def lyapunov_spectrum(
     x = np.array(x0, dtype=float)
     n = model.n_states
     if x.shape != (n,) or not np.all(np.isfinite(x)):
-        raise ValueError(f"lyapunov_spectrum: x0 must be {n} finite numbers")
+        raise InputError(f"lyapunov_spectrum: x0 must be {n} finite numbers")
     if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"lyapunov_spectrum: dt must be positive, got {dt!r}")
+        raise InputError(f"lyapunov_spectrum: dt must be positive, got {dt!r}")
     if not (np.isfinite(t_end) and 0.0 <= t_transient < t_end):
-        raise ValueError(f"lyapunov_spectrum: need 0 <= t_transient < t_end, got {t_transient!r}, {t_end!r}")
+        raise InputError(f"lyapunov_spectrum: need 0 <= t_transient < t_end, got {t_transient!r}, {t_end!r}")
     neutral = neutral_states(model)
     keep = np.array([j for j in range(n) if j not in set(neutral)], dtype=int)
     k = keep.size if k is None else int(k)
     if not 1 <= k <= keep.size:
-        raise ValueError(f"lyapunov_spectrum: k must be between 1 and {keep.size} (non-neutral states), got {k}")
+        raise InputError(f"lyapunov_spectrum: k must be between 1 and {keep.size} (non-neutral states), got {k}")
     tau = default_renormalise(model, x, 0.0, dt) if renormalise is None else max(1, round(renormalise / dt)) * dt
     per_chunk = max(1, round(tau / dt))
     Y = _orthonormal_start(n, keep, k, seed)

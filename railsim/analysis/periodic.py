@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railsim.analysis.flow import FlowError, TangentFlow
-from railsim.errors import NumericalError
+from railsim.errors import InputError, NumericalError, UnknownNameError
 
 
 class ContinuationError(NumericalError):
@@ -307,7 +307,7 @@ class _MultipleShooting(_Shooting):
     def __init__(self, *args, segments: int, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         if segments < 2:
-            raise ValueError(f"multiple shooting needs at least 2 segments, got {segments}")
+            raise InputError(f"multiple shooting needs at least 2 segments, got {segments}")
         self.m = segments
         # the m state blocks are scaled by 1/sqrt(m) as well, so that the arclength measures a change of
         # the orbit as single shooting does, not m times over
@@ -696,10 +696,10 @@ def continue_periodic_orbits(
     PeriodicBranch
     """
     if param not in model.params:
-        raise KeyError(f"model {model.name!r} has no parameter {param!r}")
+        raise UnknownNameError(f"model {model.name!r} has no parameter {param!r}")
     span = abs(stop - start)
     if not (np.isfinite(start) and np.isfinite(stop) and span > 0):
-        raise ValueError(f"continue_periodic_orbits: need finite start != stop, got {start!r}, {stop!r}")
+        raise InputError(f"continue_periodic_orbits: need finite start != stop, got {start!r}, {stop!r}")
     lo, hi = (min(start, stop), max(start, stop)) if bounds is None else (min(bounds), max(bounds))
     direction = 1.0 if stop > start else -1.0
     ds = (step if step is not None else span / 40) / span

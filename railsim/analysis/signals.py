@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from railsim.errors import InputError
+
 
 def spectrum(t: np.ndarray, signal: np.ndarray, *, window: str = "hann") -> tuple[np.ndarray, np.ndarray]:
     """Single-sided amplitude spectrum of a uniformly sampled signal.
@@ -35,12 +37,12 @@ def spectrum(t: np.ndarray, signal: np.ndarray, *, window: str = "hann") -> tupl
     t = np.asarray(t, dtype=float)
     y = np.asarray(signal, dtype=float)
     if t.size < 4 or t.shape != y.shape:
-        raise ValueError("spectrum: t and signal must be 1-D arrays of the same length >= 4")
+        raise InputError("spectrum: t and signal must be 1-D arrays of the same length >= 4")
     if window not in ("hann", "none"):
-        raise ValueError(f"spectrum: window must be 'hann' or 'none', got {window!r}")
+        raise InputError(f"spectrum: window must be 'hann' or 'none', got {window!r}")
     dt = (t[-1] - t[0]) / (t.size - 1)
     if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=0.0):
-        raise ValueError("spectrum: the samples must be uniformly spaced in time")
+        raise InputError("spectrum: the samples must be uniformly spaced in time")
     y = y - y.mean()
     w = np.hanning(y.size) if window == "hann" else np.ones(y.size)
     amp = 2.0 * np.abs(np.fft.rfft(y * w)) / w.sum()
@@ -158,7 +160,7 @@ def dominant_frequency(
     lo = freqs[1] if f_min is None else max(float(f_min), 0.0)
     hi = freqs[-1] if f_max is None else min(float(f_max), freqs[-1])
     if f_min is not None and f_max is not None and f_min > f_max:
-        raise ValueError(f"dominant_frequency: f_min = {f_min:g} Hz is above f_max = {f_max:g} Hz")
+        raise InputError(f"dominant_frequency: f_min = {f_min:g} Hz is above f_max = {f_max:g} Hz")
     band = np.nonzero((freqs >= lo - 1e-9 * df) & (freqs <= hi + 1e-9 * df))[0]
     band = band[band > 0]
     if band.size == 0 or not np.max(amp[band]) > 0:

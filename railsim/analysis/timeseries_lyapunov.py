@@ -88,6 +88,8 @@ import numpy as np
 from scipy.linalg import lapack
 from scipy.spatial import cKDTree
 
+from railsim.errors import InputError
+
 #: Relative ridge added to the scaled normal equations of the local fits.
 RIDGE = 1e-10
 #: Reference points per batch of neighbour queries and fits (bounds the memory).
@@ -169,10 +171,10 @@ def delay_embedding(signal: np.ndarray, dim: int, lag: int) -> np.ndarray:
     x = np.asarray(signal, dtype=float).ravel()
     dim, lag = int(dim), int(lag)
     if dim < 1 or lag < 1:
-        raise ValueError("delay_embedding: dim and lag must be >= 1")
+        raise InputError("delay_embedding: dim and lag must be >= 1")
     n = x.size - (dim - 1) * lag
     if n < 1:
-        raise ValueError(f"delay_embedding: {x.size} samples are too few for dim={dim}, lag={lag}")
+        raise InputError(f"delay_embedding: {x.size} samples are too few for dim={dim}, lag={lag}")
     return np.lib.stride_tricks.sliding_window_view(x, (dim - 1) * lag + 1)[:, ::lag].copy()
 
 
@@ -213,7 +215,7 @@ def mutual_information_lag(signal: np.ndarray, *, max_lag: int | None = None, bi
     n = x.size
     lo, hi = float(x.min()), float(x.max())
     if not hi > lo:
-        raise ValueError("mutual_information_lag: the signal is constant")
+        raise InputError("mutual_information_lag: the signal is constant")
     max_lag = int(max_lag) if max_lag is not None else max(3, n // 10)
     max_lag = min(max_lag, n - 2)
     bins = int(bins) if bins is not None else int(np.clip(round(np.sqrt(n / 20.0)), 8, 32))
@@ -249,7 +251,7 @@ def mutual_information_lag(signal: np.ndarray, *, max_lag: int | None = None, bi
     below = np.nonzero(acf <= 0.0)[0]
     if below.size:
         return int(max(1, below[0]))
-    raise ValueError(
+    raise InputError(
         f"mutual_information_lag: no minimum of the mutual information and no zero of the autocorrelation "
         f"up to {max_lag} samples; give the lag"
     )
@@ -258,12 +260,12 @@ def mutual_information_lag(signal: np.ndarray, *, max_lag: int | None = None, bi
 def _uniform_dt(t: np.ndarray, n: int) -> float:
     t = np.asarray(t, dtype=float).ravel()
     if t.size != n:
-        raise ValueError(f"t has {t.size} samples, signal {n}")
+        raise InputError(f"t has {t.size} samples, signal {n}")
     if n < 2:
-        raise ValueError("need at least two samples")
+        raise InputError("need at least two samples")
     dt = (t[-1] - t[0]) / (n - 1)
     if not dt > 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-6 * dt + 1e-12 * abs(t[-1]):
-        raise ValueError("the samples must be uniformly spaced in time, increasing")
+        raise InputError("the samples must be uniformly spaced in time, increasing")
     return float(dt)
 
 
@@ -291,7 +293,7 @@ def _jacobians(
         cand = cand.reshape(r.size, n_query)
         valid = np.abs(cand - r[:, None]) > separation
         if np.any(valid.sum(axis=1) < neighbours):
-            raise ValueError(
+            raise InputError(
                 f"too few neighbours outside the Theiler window ({separation} samples): use a longer series, "
                 f"fewer neighbours or a smaller min_separation"
             )
@@ -380,32 +382,32 @@ def lyapunov_from_series(
     """
     x = np.asarray(signal, dtype=float).ravel()
     if not np.all(np.isfinite(x)):
-        raise ValueError("the signal has non-finite samples")
+        raise InputError("the signal has non-finite samples")
     dt = _uniform_dt(t, x.size)
     dim, k, order = int(dim), int(k), int(order)
     if order not in (1, 2):
-        raise ValueError("order must be 1 (linear maps) or 2 (quadratic maps)")
+        raise InputError("order must be 1 (linear maps) or 2 (quadratic maps)")
     if not 1 <= k <= dim:
-        raise ValueError(f"k must lie in 1..dim, got k={k}, dim={dim}")
+        raise InputError(f"k must lie in 1..dim, got k={k}, dim={dim}")
     lag = mutual_information_lag(x) if lag is None else int(lag)
     if lag < 1:
-        raise ValueError("lag must be >= 1 sample")
+        raise InputError("lag must be >= 1 sample")
     horizon = max(1, round(lag / 4)) if horizon is None else int(horizon)
     if horizon < 1:
-        raise ValueError("horizon must be >= 1 sample")
+        raise InputError("horizon must be >= 1 sample")
     n_coef = 1 + dim + (dim * (dim + 1) // 2 if order == 2 else 0)
     neighbours = 2 * n_coef if neighbours is None else int(neighbours)
     if neighbours < n_coef:
-        raise ValueError(f"need at least {n_coef} neighbours for order {order} maps in {dim} dimensions")
+        raise InputError(f"need at least {n_coef} neighbours for order {order} maps in {dim} dimensions")
     separation = dim * lag if min_separation is None else int(min_separation)
     if separation < 0:
-        raise ValueError("min_separation must be >= 0")
+        raise InputError("min_separation must be >= 0")
 
     emb = delay_embedding(x, dim, lag)
     n_search = emb.shape[0] - horizon  # candidates must have an image h samples on
     refs = np.arange(0, n_search, horizon)
     if refs.size < 2 or n_search < neighbours + 2 * separation + 1:
-        raise ValueError(
+        raise InputError(
             f"{x.size} samples are too few for dim={dim}, lag={lag}, horizon={horizon}, "
             f"neighbours={neighbours}, min_separation={separation}"
         )
@@ -463,7 +465,7 @@ def convergence(t: np.ndarray, signal: np.ndarray, lengths, **kw) -> tuple[np.nd
     lengths = np.atleast_1d(np.asarray(lengths, dtype=float))
     total = x.size * dt  # n samples span a length of n·dt
     if lengths.size == 0 or np.any(lengths <= 0) or np.any(lengths > total + 0.5 * dt):
-        raise ValueError(f"lengths must lie in (0, {total:g}] s")
+        raise InputError(f"lengths must lie in (0, {total:g}] s")
     if kw.get("lag") is None:
         kw["lag"] = mutual_information_lag(x)
     used, rows = [], []

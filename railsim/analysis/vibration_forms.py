@@ -47,6 +47,7 @@ import numpy as np
 
 from railsim.analysis.combinations import combination_peaks, peak_frequency
 from railsim.analysis.signals import hann_coefficients, harmonics, spectrum
+from railsim.errors import InputError, UnknownNameError
 from railsim.state_roles import StateRoles, is_rotation, state_roles, vehicle_dofs
 
 #: SI units of the DOFs of a vibration form: translations and rotations.
@@ -107,16 +108,16 @@ class VibrationForm:
         amp = np.asarray(self.amplitude, dtype=float).reshape(-1)
         ph = wrap_phase(np.asarray(self.phase, dtype=float).reshape(-1))
         if amp.size != len(self.names) or ph.size != len(self.names):
-            raise ValueError("names, amplitude and phase must have the same length")
+            raise InputError("names, amplitude and phase must have the same length")
         units = tuple(str(u) for u in self.units)
         if len(units) != len(self.names):
-            raise ValueError("names and units must have the same length")
+            raise InputError("names and units must have the same length")
         odd = [f"{n} [{u}]" for n, u in zip(self.names, units) if u not in FORM_UNITS]
         if odd:
-            raise ValueError(f"cannot tell whether {', '.join(odd)} are translations [m] or rotations [rad]")
+            raise InputError(f"cannot tell whether {', '.join(odd)} are translations [m] or rotations [rad]")
         numbers = tuple(self.numbers) or (None,) * len(self.names)
         if len(numbers) != len(self.names):
-            raise ValueError("names and numbers must have the same length")
+            raise InputError("names and numbers must have the same length")
         object.__setattr__(self, "amplitude", amp)
         object.__setattr__(self, "phase", ph)
         object.__setattr__(self, "units", units)
@@ -142,12 +143,12 @@ class VibrationForm:
         """Position of a DOF given by name or by the paper's number (1–17, see ``numbers``)."""
         if isinstance(dof, Integral) and not isinstance(dof, bool):
             if dof not in self.numbers:
-                raise KeyError(f"no DOF number {dof} in this form")
+                raise UnknownNameError(f"no DOF number {dof} in this form")
             return self.numbers.index(dof)
         try:
             return self.names.index(dof)
         except ValueError:
-            raise KeyError(f"no DOF {dof!r} in this form") from None
+            raise UnknownNameError(f"no DOF {dof!r} in this form") from None
 
     def amplitude_of(self, dof: str | int) -> float:
         """A of one DOF (name or paper number)."""
@@ -198,7 +199,7 @@ class VibrationForm:
             If the form is already normalised or a reference amplitude is not > 0.
         """
         if self.normalisation is not None:
-            raise ValueError("the form is already normalised")
+            raise InputError("the form is already normalised")
         refs = {}
         for group, ref, rot in (("translation", reference_translation, False), ("rotation", reference_rotation, True)):
             if not (self.rotation == rot).any():
@@ -206,7 +207,7 @@ class VibrationForm:
                 continue
             dof, value = self._reference(ref, self.largest(rot), self.amplitude_of)
             if not value > 0:
-                raise ValueError(f"reference {group} amplitude must be > 0, got {value!r}")
+                raise InputError(f"reference {group} amplitude must be > 0, got {value!r}")
             refs[group] = (dof, value)
         if reference_phase is None and refs["translation"][0] is None:
             reference_phase = self.largest(False) or self.largest(True)
@@ -314,7 +315,7 @@ def vibration_form(
     """
     if states is None and not _is_result(X_or_result):
         if names is None or units is None:
-            raise ValueError("array samples need names= (their columns) and units= (m or rad each), or states=")
+            raise InputError("array samples need names= (their columns) and units= (m or rad each), or states=")
         names = tuple([names] if isinstance(names, str) else names)
         roles = StateRoles.plain(names, [units] if isinstance(units, str) else units)
         numbering: tuple[str, ...] = ()  # samples of no model cannot say the paper's numbers
@@ -323,16 +324,16 @@ def vibration_form(
         numbering = vehicle_dofs(roles)
     names = tuple(numbering if names is None else ([names] if isinstance(names, str) else names))
     if frequency is None:
-        raise ValueError("frequency [Hz] is required")
+        raise InputError("frequency [Hz] is required")
     t, X = _samples(t, X_or_result, names, window)
     f = float(frequency)
     if refine_on is not None:
         if refine_on not in names:
-            raise ValueError(f"refine_on {refine_on!r} is not one of names")
+            raise InputError(f"refine_on {refine_on!r} is not one of names")
         f, _, _ = peak_frequency(t, X[:, names.index(refine_on)], f, width=width)
     nyquist = 0.5 * (t.size - 1) / (t[-1] - t[0])
     if not 0.0 < f <= nyquist:
-        raise ValueError(f"frequency {f} Hz outside (0, {nyquist:g}] Hz")
+        raise InputError(f"frequency {f} Hz outside (0, {nyquist:g}] Hz")
     if method == "hann":
         c = hann_coefficients(t, X, f)
         amp, ph = np.abs(c), np.angle(c)
@@ -343,7 +344,7 @@ def vibration_form(
             a, p = harmonics(t, X[:, j], freqs)
             amp[j], ph[j] = a[0], p[0]
     else:
-        raise ValueError(f"method must be 'hann' or 'lstsq', not {method!r}")
+        raise InputError(f"method must be 'hann' or 'lstsq', not {method!r}")
     units = tuple(roles.unit(n) for n in names)
     numbers = tuple(numbering.index(n) + 1 if n in numbering else None for n in names)
     return VibrationForm(names=names, frequency=f, amplitude=amp, phase=ph, label=label, units=units, numbers=numbers)
@@ -359,23 +360,23 @@ def _samples(t, data, names, window) -> tuple[np.ndarray, np.ndarray]:
         X = np.column_stack([data.dof(n) for n in names])
     else:
         if t is None:
-            raise ValueError("t is required with an array of samples")
+            raise InputError("t is required with an array of samples")
         tt = np.asarray(t, dtype=float)
         X = np.asarray(data, dtype=float)
         if X.ndim == 1:
             X = X[:, None]
         if X.shape[1] != len(names):
-            raise ValueError(f"the samples have {X.shape[1]} columns for {len(names)} names")
+            raise InputError(f"the samples have {X.shape[1]} columns for {len(names)} names")
     if tt.ndim != 1 or X.shape[0] != tt.size:
-        raise ValueError("t and the samples must have the same number of rows")
+        raise InputError("t and the samples must have the same number of rows")
     if window is not None:
         sel = tt >= tt[-1] - float(window)
         tt, X = tt[sel], X[sel]
     if tt.size < 8:
-        raise ValueError("need at least 8 samples")
+        raise InputError("need at least 8 samples")
     dt = (tt[-1] - tt[0]) / (tt.size - 1)
     if not dt > 0 or np.max(np.abs(np.diff(tt) - dt)) > 1e-6 * dt:
-        raise ValueError("t must be uniformly sampled and increasing; resample first")
+        raise InputError("t must be uniformly sampled and increasing; resample first")
     return tt, X
 
 
@@ -400,9 +401,9 @@ def modal_assurance(a: VibrationForm, b: VibrationForm, group: str | None = None
     """
     names = [n for n, rot in zip(a.names, a.rotation) if group is None or rot == (group == "rotation")]
     if group not in (None, "translation", "rotation"):
-        raise ValueError("group must be None, 'translation' or 'rotation'")
+        raise InputError("group must be None, 'translation' or 'rotation'")
     if not names:
-        raise ValueError(f"no {group} DOFs in the form")
+        raise InputError(f"no {group} DOFs in the form")
     va = np.array([a.complex[a.index(n)] for n in names])
     vb = np.array([b.complex[b.index(n)] for n in names])
     den = np.vdot(va, va).real * np.vdot(vb, vb).real
@@ -521,7 +522,7 @@ def compare_forms(a: VibrationForm, b: VibrationForm, *, reference: str | int = 
         One row per DOF of a, with the MACs of translations and rotations.
     """
     if a.normalisation is not None or b.normalisation is not None:
-        raise ValueError("compare forms as measured, not normalised ones")
+        raise InputError("compare forms as measured, not normalised ones")
     ref = a.names[a.index(reference)]
     na, nb = a.normalised(), b.normalised()
     ra, rb = a.phase_of(ref), b.phase_of(ref)
@@ -705,7 +706,7 @@ def steady_unsteady_forms(
     tu, yu = _reference_samples(unsteady_result, reference, window)
     peaks = combination_peaks(tu, yu, f_a, max_order=max_order)
     if peaks.f_self is None:
-        raise ValueError("the unsteady response has no self-excited component (every peak is a multiple of f_a)")
+        raise InputError("the unsteady response has no self-excited component (every peak is a multiple of f_a)")
     f_u, _, _ = peak_frequency(tu, yu, peaks.f_self)
     steady = vibration_form(None, steady_result, names, f_s, window=window, label="steady f_s")
     self_excited = vibration_form(None, unsteady_result, names, f_u, window=window, label="unsteady f_u")

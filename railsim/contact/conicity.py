@@ -93,6 +93,8 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import PchipInterpolator, PPoly
 from scipy.optimize import brentq
 
+from railsim.errors import InputError
+
 __all__ = [
     "KlingelOscillation",
     "conicity_curve",
@@ -145,22 +147,22 @@ class _DeltaR:
         yy = np.asarray(y, dtype=float)
         dd = np.asarray(delta_r, dtype=float)
         if yy.ndim != 1 or dd.shape != yy.shape:
-            raise ValueError(
+            raise InputError(
                 f"y and delta_r must be 1-D arrays of the same length, got shapes {yy.shape} and {dd.shape}"
             )
         if yy.size < 2:
-            raise ValueError(f"y and delta_r need at least 2 points, got {yy.size}")
+            raise InputError(f"y and delta_r need at least 2 points, got {yy.size}")
         if not (np.all(np.isfinite(yy)) and np.all(np.isfinite(dd))):
-            raise ValueError("y and delta_r must be finite (found nan or inf)")
+            raise InputError("y and delta_r must be finite (found nan or inf)")
         if not np.all(np.diff(yy) > 0.0):
-            raise ValueError("y must be strictly increasing")
+            raise InputError("y must be strictly increasing")
         if interpolation == "pchip":
             p = PchipInterpolator(yy, dd)
             self.pp = PPoly(p.c, p.x)
         elif interpolation == "linear":
             self.pp = PPoly(np.vstack([np.diff(dd) / np.diff(yy), dd[:-1]]), yy)
         else:
-            raise ValueError(f"interpolation must be 'pchip' or 'linear', got {interpolation!r}")
+            raise InputError(f"interpolation must be 'pchip' or 'linear', got {interpolation!r}")
         self.y = yy
         self._w_global: PPoly | None = None
 
@@ -184,7 +186,7 @@ class _DeltaR:
         y0, yn = float(self.y[0]), float(self.y[-1])
         span = 2.0 * a
         if span > yn - y0:
-            raise ValueError(f"amplitude {a:.6g} m exceeds the y table: half its range is {(yn - y0) / 2:.6g} m")
+            raise InputError(f"amplitude {a:.6g} m exceeds the y table: half its range is {(yn - y0) / 2:.6g} m")
         pp = self.pp
         # Odd (symmetric) case: start at y = a, y' = 0; the orbit is [-a, a].
         if y0 <= -a and a <= yn:
@@ -202,7 +204,7 @@ class _DeltaR:
         exact = np.flatnonzero(g == 0.0)
         change = np.flatnonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0.0)
         if exact.size == 0 and change.size == 0:
-            raise ValueError(
+            raise InputError(
                 f"amplitude {a:.6g} m: no periodic orbit with (y_max - y_min)/2 = amplitude inside the y table "
                 f"[{y0:.6g}, {yn:.6g}] m (amplitude beyond the table, or delta_r not restoring)"
             )
@@ -240,14 +242,14 @@ class _DeltaR:
             if hlo * hhi < 0.0:
                 ymin = brentq(h, blo, bhi, xtol=1e-15 * a, rtol=4.0 * np.finfo(float).eps, maxiter=200)
                 return ymin, ymin + span, w
-        raise ValueError(f"amplitude {a:.6g} m: could not bracket the periodic orbit (delta_r too irregular)")
+        raise InputError(f"amplitude {a:.6g} m: could not bracket the periodic orbit (delta_r too irregular)")
 
     def integral(self, a: float) -> tuple[float, float, float]:
         """Return (y_min, y_max, I) with I = integral dy / sqrt(W(y_max) - W(y)) over the orbit [-]."""
         ymin, ymax, w = self.orbit(a)
         d_lo, d_hi = float(self.pp(ymin)), float(self.pp(ymax))
         if not (d_hi > 0.0 and d_lo < 0.0):
-            raise ValueError(
+            raise InputError(
                 f"delta_r does not restore at amplitude {a:.6g} m (need delta_r(y_max) > 0 > delta_r(y_min), "
                 f"got {d_hi:.3g} m at y_max = {ymax:.6g} m, {d_lo:.3g} m at y_min = {ymin:.6g} m): no oscillation"
             )
@@ -269,7 +271,7 @@ class _DeltaR:
         weights = half[:, None] * _GAUSS_W[None, :]
         dw = float(w(ymax)) - w(c + a * np.sin(theta))
         if not np.all(dw > 0.0):
-            raise ValueError(
+            raise InputError(
                 f"amplitude {a:.6g} m: a potential barrier inside [{ymin:.6g}, {ymax:.6g}] m traps the motion "
                 "(delta_r changes sign inside the orbit); no oscillation of this amplitude"
             )
@@ -280,7 +282,7 @@ class _DeltaR:
 def _positive(name: str, value: float, unit: str) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and positive [{unit}], got {value!r}")
+        raise InputError(f"{name} must be finite and positive [{unit}], got {value!r}")
     return v
 
 
@@ -465,11 +467,11 @@ def linearised_conicity(y: ArrayLike, delta_r: ArrayLike, step: float | None = N
     table = _DeltaR(y, delta_r, "linear")
     yy = table.y
     if not (yy[0] < 0.0 < yy[-1]):
-        raise ValueError(f"y must straddle 0 for the linearised conicity, got [{yy[0]:.6g}, {yy[-1]:.6g}] m")
+        raise InputError(f"y must straddle 0 for the linearised conicity, got [{yy[0]:.6g}, {yy[-1]:.6g}] m")
     if step is None:
         h = min(-float(yy[yy < 0.0][-1]), float(yy[yy > 0.0][0]))
     else:
         h = _positive("step", step, "m")
         if h > min(-yy[0], yy[-1]):
-            raise ValueError(f"step {h:.6g} m reaches beyond the y table [{yy[0]:.6g}, {yy[-1]:.6g}] m")
+            raise InputError(f"step {h:.6g} m reaches beyond the y table [{yy[0]:.6g}, {yy[-1]:.6g}] m")
     return float(table.pp(h) - table.pp(-h)) / (4.0 * h)

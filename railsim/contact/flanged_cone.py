@@ -58,6 +58,7 @@ import numpy as np
 
 from railsim.contact.profile import MIN_PROFILE_POINTS, ArrayLike, WheelProfile, as_output
 from railsim.contact.standard_profiles import S1002_FLANGE_BACK, S1002_SECTIONS, s1002_radius_increment_mm
+from railsim.errors import InputError
 
 __all__ = [
     "FLANGED_CONE_PREFIX",
@@ -98,9 +99,9 @@ def _checked_conicity(conicity: float) -> float:
     try:
         lam = float(conicity)
     except (TypeError, ValueError):
-        raise ValueError(f"flanged_cone: conicity must be a number, got {conicity!r}") from None
+        raise InputError(f"flanged_cone: conicity must be a number, got {conicity!r}") from None
     if not (math.isfinite(lam) and 0.0 < lam < 0.5):
-        raise ValueError(f"flanged_cone: conicity must be finite with 0 < lambda < 0.5, got {conicity!r}")
+        raise InputError(f"flanged_cone: conicity must be finite with 0 < lambda < 0.5, got {conicity!r}")
     return lam
 
 
@@ -157,7 +158,7 @@ def flanged_cone_radius_increment_mm(S: ArrayLike, conicity: float) -> ArrayLike
     shape = flanged_cone_shape(conicity)
     Sa = np.asarray(S, dtype=float)
     if np.any((Sa < _S_MIN_MM) | (Sa > _S_MAX_MM)) or not np.all(np.isfinite(Sa)):
-        raise ValueError("flanged_cone: S must lie in [-70, 60] mm")
+        raise InputError("flanged_cone: S must lie in [-70, 60] mm")
     sc, fc = ROOT_CENTRE_MM
     tread = Sa >= shape.tangent
     flange = Sa <= FLANK_END_MM
@@ -214,7 +215,7 @@ def flanged_cone(
     """
     shape = flanged_cone_shape(conicity)
     if n < MIN_PROFILE_POINTS:
-        raise ValueError(f"flanged_cone: n must be >= {MIN_PROFILE_POINTS}, got {n}")
+        raise InputError(f"flanged_cone: n must be >= {MIN_PROFILE_POINTS}, got {n}")
     grid = np.linspace(_S_MIN_MM, _S_MAX_MM, int(n))
     breaks = np.array([sec.lower for sec in S1002_SECTIONS if sec.lower <= FLANK_END_MM] + [0.0, shape.tangent])
     spacing = (_S_MAX_MM - _S_MIN_MM) / (int(n) - 1)
@@ -250,9 +251,9 @@ def parse_flanged_cone(spec: str) -> float | None:
     try:
         lam = float(value)
     except ValueError:
-        raise ValueError(
+        raise InputError(
             f"bad conicity {value!r} in {spec!r}: expected flanged-cone:<lambda>, e.g. flanged-cone:0.05"
         ) from None
     if not (math.isfinite(lam) and 0.0 < lam < 0.5):
-        raise ValueError(f"bad conicity {value!r} in {spec!r}: flanged-cone:<lambda> needs 0 < lambda < 0.5")
+        raise InputError(f"bad conicity {value!r} in {spec!r}: flanged-cone:<lambda> needs 0 < lambda < 0.5")
     return lam

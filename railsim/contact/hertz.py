@@ -44,6 +44,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, elliprd
 
 from railsim.contact.defaults import POISSON, YOUNG_MODULUS
+from railsim.errors import InputError
 
 __all__ = [
     "combined_modulus",
@@ -108,7 +109,7 @@ def _axis_ratio_from_t(t: float) -> float:
     while residual(lo) > 0.0:
         lo *= 2.0
         if lo < -700.0:  # pragma: no cover - t below ~1e-600 is impossible
-            raise ValueError("Hertz contact too elongated to resolve (theta ~ 0)")
+            raise InputError("Hertz contact too elongated to resolve (theta ~ 0)")
     s = brentq(residual, lo, hi, xtol=1e-15, rtol=4.0 * np.finfo(float).eps, maxiter=200)
     return math.exp(s)
 
@@ -161,7 +162,7 @@ def hertz_coefficients(theta: float) -> tuple[float, float]:
     """
     theta = float(theta)
     if not (0.0 < theta <= 0.5 * math.pi * (1.0 + 1e-15)):
-        raise ValueError(f"theta must lie in (0, pi/2] rad, got {theta!r}")
+        raise InputError(f"theta must lie in (0, pi/2] rad, got {theta!r}")
     theta = min(theta, 0.5 * math.pi)
     t = 2.0 * math.sin(0.5 * theta) ** 2  # = 1 - cos(theta), accurate for small theta
     if theta == 0.5 * math.pi:
@@ -221,13 +222,13 @@ def hertz_semi_axes(
     big_a = float(curvature_sum_a)
     big_b = float(curvature_sum_b)
     if not (big_a > 0.0 and big_b > 0.0 and math.isfinite(big_a) and math.isfinite(big_b)):
-        raise ValueError(f"Hertz contact needs curvature sums A > 0 and B > 0 (got A={big_a!r} 1/m, B={big_b!r} 1/m)")
+        raise InputError(f"Hertz contact needs curvature sums A > 0 and B > 0 (got A={big_a!r} 1/m, B={big_b!r} 1/m)")
     if not (n_force >= 0.0 and math.isfinite(n_force)):
-        raise ValueError(f"normal_force must be finite and >= 0 N, got {n_force!r}")
+        raise InputError(f"normal_force must be finite and >= 0 N, got {n_force!r}")
     if not (young_modulus > 0.0):
-        raise ValueError(f"young_modulus must be > 0 Pa, got {young_modulus!r}")
+        raise InputError(f"young_modulus must be > 0 Pa, got {young_modulus!r}")
     if not (-1.0 < poisson <= 0.5):
-        raise ValueError(f"poisson must lie in (-1, 0.5], got {poisson!r}")
+        raise InputError(f"poisson must lie in (-1, 0.5], got {poisson!r}")
 
     e_star = combined_modulus(young_modulus, poisson)
     c = (3.0 * n_force / (4.0 * e_star * (big_a + big_b))) ** (1.0 / 3.0)

@@ -37,6 +37,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from railsim.contact.defaults import POISSON
+from railsim.errors import InputError
 
 __all__ = [
     "KALKER_A_OVER_B",
@@ -102,7 +103,7 @@ def _poisson_weights(poisson: float) -> np.ndarray:
     """Quadratic Lagrange weights for the nu = 0, 0.25, 0.5 columns."""
     nu = float(poisson)
     if not (0.0 <= nu <= 0.5):
-        raise ValueError(f"poisson must lie in the tabulated range [0, 0.5], got {poisson!r}")
+        raise InputError(f"poisson must lie in the tabulated range [0, 0.5], got {poisson!r}")
     x0, x1, x2 = KALKER_POISSON
     return np.array(
         [
@@ -128,7 +129,7 @@ def _prepare_ratio(a_over_b: float | np.ndarray) -> tuple[np.ndarray, np.ndarray
     """Validate a/b and return it and the clamped ln(a/b) as arrays."""
     x = np.asarray(a_over_b, dtype=float)
     if np.any(x <= 0.0):
-        raise ValueError("a_over_b must be > 0 (ratio of contact-ellipse semi-axes)")
+        raise InputError("a_over_b must be > 0 (ratio of contact-ellipse semi-axes)")
     with np.errstate(invalid="ignore"):
         u = np.clip(np.log(x), _U_MIN, _U_MAX)
     return x, u
@@ -249,9 +250,9 @@ def creep_coefficients(
     a_arr = np.asarray(a, dtype=float)
     b_arr = np.asarray(b, dtype=float)
     if np.any(a_arr <= 0.0) or np.any(b_arr <= 0.0):
-        raise ValueError("semi-axes a and b must be > 0 m")
+        raise InputError("semi-axes a and b must be > 0 m")
     if not (shear_modulus > 0.0):
-        raise ValueError(f"shear_modulus must be > 0 Pa, got {shear_modulus!r}")
+        raise InputError(f"shear_modulus must be > 0 Pa, got {shear_modulus!r}")
     c11, c22, c23, c33 = kalker_coefficients(a_arr / b_arr, poisson)
     ab = a_arr * b_arr
     g = float(shear_modulus)

@@ -76,6 +76,7 @@ from railsim.contact.profile import (
     WheelProfile,
 )
 from railsim.contact.standard_profiles import conical, rail_60e1, s1002, uic60
+from railsim.errors import InputError
 
 __all__ = [
     "read_yz",
@@ -152,7 +153,7 @@ def inclination_from_text(text: str | float) -> float:
             else:
                 value = float(t)
         except ZeroDivisionError:
-            raise ValueError(f"{text!r} divides by zero") from None
+            raise InputError(f"{text!r} divides by zero") from None
     return 1.0 / value if value > 1 else value  # "40" means 1:40
 
 

@@ -26,6 +26,7 @@ from modelgen.channels import CONTACT_CHANNELS, PRIMARY_CHANNELS
 from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.hertz import hertz_semi_axes
 from railsim.contact.kalker import kalker_coefficients
+from railsim.errors import InputError
 
 #: Documented default conicity of the conical case [-].
 DEFAULT_CONICITY = 0.05
@@ -57,17 +58,17 @@ class ContactTable:
     def __post_init__(self) -> None:
         self.y = np.asarray(self.y, dtype=float)
         if self.y.ndim != 1 or self.y.size < 2:
-            raise ValueError("contact table: y must be a 1-D grid with at least two points")
+            raise InputError("contact table: y must be a 1-D grid with at least two points")
         dy = np.diff(self.y)
         if not np.all(dy > 0) or not np.allclose(dy, dy[0], rtol=1e-9, atol=0):
-            raise ValueError("contact table: y must be uniform and increasing")
+            raise InputError("contact table: y must be uniform and increasing")
         missing = [c for c in PRIMARY_CHANNELS if c not in self.channels]
         if missing:
-            raise ValueError(f"contact table: missing channels {', '.join(missing)}")
+            raise InputError(f"contact table: missing channels {', '.join(missing)}")
         for c in PRIMARY_CHANNELS:
             arr = np.asarray(self.channels[c], dtype=float)
             if arr.shape != self.y.shape or not np.all(np.isfinite(arr)):
-                raise ValueError(f"contact table: channel {c!r} must be finite with the shape of y")
+                raise InputError(f"contact table: channel {c!r} must be finite with the shape of y")
             self.channels[c] = arr
 
     def runtime_channels(self) -> dict[str, np.ndarray]:
@@ -159,7 +160,7 @@ def conical_table(
         crown, with Kalker's coefficients at its axis ratio.
     """
     if not conicity > 0:
-        raise ValueError(f"conical profile: conicity must be positive, got {conicity!r}")
+        raise InputError(f"conical profile: conicity must be positive, got {conicity!r}")
     y = np.linspace(-y_max, y_max, n)
     gamma = np.arctan(conicity)
     a, b = hertz_semi_axes(normal_load, 0.5 / r0, 0.5 / rail_crown_radius, young_modulus, poisson)

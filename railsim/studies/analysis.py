@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from railsim.atomic import atomic_write
+from railsim.errors import InputError, UnknownNameError
 from railsim.jsonout import strict
 
 __all__ = ["Factor", "LevelStats", "FactorAnalysis", "StudyAnalysis", "analyse"]
@@ -65,7 +66,7 @@ class Factor:
     def __post_init__(self) -> None:
         self.levels = [float(v) for v in self.levels]
         if not self.levels:
-            raise ValueError(f"factor {self.param!r} has no levels")
+            raise InputError(f"factor {self.param!r} has no levels")
 
     @property
     def name(self) -> str:
@@ -287,7 +288,7 @@ class StudyAnalysis:
         for fa in self.factors:
             if param in (fa.factor.param, fa.factor.label):
                 return fa
-        raise KeyError(f"no factor {param!r}; factors: {[fa.factor.param for fa in self.factors]}")
+        raise UnknownNameError(f"no factor {param!r}; factors: {[fa.factor.param for fa in self.factors]}")
 
     # -- output -------------------------------------------------------------
     def summary(self) -> dict:
@@ -545,13 +546,13 @@ def analyse(
     """
     factors = list(factors)
     if not factors:
-        raise ValueError("a study needs at least one factor")
+        raise InputError("a study needs at least one factor")
     _netcdf_names([f.param for f in factors])  # fail early on names that clash in NetCDF
     records = sorted(cases, key=lambda r: int(r["case"]))
     nums = [int(r["case"]) for r in records]
     if len(set(nums)) != len(nums):
         dup = sorted({n for n in nums if nums.count(n) > 1})
-        raise ValueError(f"duplicate case numbers: {dup}")
+        raise InputError(f"duplicate case numbers: {dup}")
 
     n, m = len(records), len(factors)
     level_index = np.zeros((n, m), dtype=int)
@@ -563,18 +564,18 @@ def analyse(
     for i, r in enumerate(records):
         lv = list(r["levels"])
         if len(lv) != m:
-            raise ValueError(f"case {nums[i]}: {len(lv)} level indices for {m} factors")
+            raise InputError(f"case {nums[i]}: {len(lv)} level indices for {m} factors")
         params = r.get("params") or {}
         for j, (f, k) in enumerate(zip(factors, lv)):
             k = int(k)
             if not 1 <= k <= f.n_levels:
-                raise ValueError(f"case {nums[i]}: level {k} of {f.param!r} outside 1..{f.n_levels}")
+                raise InputError(f"case {nums[i]}: level {k} of {f.param!r} outside 1..{f.n_levels}")
             level_index[i, j] = k
             param_value[i, j] = f.levels[k - 1]
             if f.param in params and params[f.param] is not None:
                 v = float(params[f.param])
                 if not math.isclose(v, f.levels[k - 1], rel_tol=1e-9, abs_tol=1e-300):
-                    raise ValueError(
+                    raise InputError(
                         f"case {nums[i]}: {f.param} = {v!r} but level {k} of the factor is {f.levels[k - 1]!r}"
                     )
         if r.get("response_name") is not None:
@@ -594,7 +595,7 @@ def analyse(
                 err = f"status ok but response is not a finite number ({r.get('response')!r})"
             error.append(_one_line(err) if err else "failed (no error message)")
     if len(resp_names) > 1 or len(units) > 1:
-        raise ValueError(f"records mix responses: names {sorted(resp_names)}, units {sorted(units)}")
+        raise InputError(f"records mix responses: names {sorted(resp_names)}, units {sorted(units)}")
 
     ok = np.array([s == "ok" for s in status], dtype=bool)
     fas = []
@@ -661,5 +662,5 @@ def _netcdf_names(params: list[str]) -> list[str]:
             s = "_" + s
         out.append(s)
     if len(set(out)) != len(out):
-        raise ValueError(f"factor parameters {params} are not distinct (as NetCDF names: {out})")
+        raise InputError(f"factor parameters {params} are not distinct (as NetCDF names: {out})")
     return out

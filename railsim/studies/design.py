@@ -45,6 +45,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from railsim.errors import InputError
+
 __all__ = [
     "design_matrix",
     "full_factorial",
@@ -100,7 +102,7 @@ def parse_array_name(name: str) -> int:
         raise TypeError(f"orthogonal-array name must be a str, got {type(name).__name__}")
     m = _NAME_RE.match(name.strip())
     if m is None:
-        raise ValueError(
+        raise InputError(
             f"malformed orthogonal-array name {name!r}: expected 'L<N>' or 'L<N>(<p>^<p+1>)' "
             "with N = p² for a prime p, e.g. 'L25' or 'L25(5^6)'"
         )
@@ -112,7 +114,7 @@ def parse_array_name(name: str) -> int:
         p += 1
     if p * p != n or not _is_prime(p):
         why = f"{n} is not a perfect square" if p * p != n else f"{n} = {p}² but {p} is not prime"
-        raise ValueError(
+        raise InputError(
             f"cannot build orthogonal array {name!r}: only L_{{p²}}(p^{{p+1}}) for prime p is supported "
             f"(L4, L9, L25, L49, L121, …), and {why}. Two-level arrays such as L8(2^7), L16(2^15) "
             "and prime-power arrays such as L16(4^5) are not built."
@@ -120,7 +122,7 @@ def parse_array_name(name: str) -> int:
     if m["base"] is not None:
         base, exp = int(m["base"]), int(m["exp"])
         if base != p or exp != p + 1:
-            raise ValueError(
+            raise InputError(
                 f"inconsistent orthogonal-array name {name!r}: L{n} is L{n}({p}^{p + 1}), not L{n}({base}^{exp})"
             )
     return p
@@ -149,13 +151,13 @@ def generator_pairs(p: int, construction: str = "paper") -> list[tuple[int, int]
         ``p + 1`` pairs with components in ``0 … p − 1``.
     """
     if not isinstance(p, (int, np.integer)) or not _is_prime(int(p)):
-        raise ValueError(f"p must be a prime, got {p!r}")
+        raise InputError(f"p must be a prime, got {p!r}")
     p = int(p)
     if construction == "paper":
         return [((1 - t) % p, t % p) for t in range(p)] + [((-1) % p, 1 % p)]
     if construction == "bose":
         return [(1, 0), (0, 1)] + [(k, 1) for k in range(1, p)]
-    raise ValueError(f"unknown construction {construction!r}: expected one of {_CONSTRUCTIONS}")
+    raise InputError(f"unknown construction {construction!r}: expected one of {_CONSTRUCTIONS}")
 
 
 def orthogonal_array(name: str, construction: str = "paper") -> np.ndarray:
@@ -221,10 +223,10 @@ def is_orthogonal(array: np.ndarray | Sequence[Sequence[int]], strength: int = 2
     """
     arr = np.asarray(array)
     if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise ValueError(f"expected a non-empty 2-D array (runs × factors), got shape {arr.shape}")
+        raise InputError(f"expected a non-empty 2-D array (runs × factors), got shape {arr.shape}")
     n_runs, n_cols = arr.shape
     if not isinstance(strength, (int, np.integer)) or not 1 <= strength <= n_cols:
-        raise ValueError(f"strength must be an integer in 1 … {n_cols} (the number of columns), got {strength!r}")
+        raise InputError(f"strength must be an integer in 1 … {n_cols} (the number of columns), got {strength!r}")
     # Code every column as 0 … s_j − 1.
     codes = []
     sizes = []
@@ -250,7 +252,7 @@ def _check_levels(levels: Sequence[int], what: str = "levels_per_factor") -> lis
     out = []
     for n in levels:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"{what} must contain positive integers, got {list(levels)!r}")
+            raise InputError(f"{what} must contain positive integers, got {list(levels)!r}")
         out.append(int(n))
     return out
 
@@ -284,7 +286,7 @@ def full_factorial(levels_per_factor: Sequence[int]) -> np.ndarray:
     """
     levels = _check_levels(levels_per_factor)
     if not levels:
-        raise ValueError("full_factorial needs at least one factor")
+        raise InputError("full_factorial needs at least one factor")
     grids = np.indices(levels, dtype=np.int64).reshape(len(levels), -1).T
     return grids + 1
 
@@ -316,31 +318,31 @@ def design_matrix(design: str, n_factors: int, n_levels: Sequence[int] | int) ->
         array has columns, or level counts different from p.
     """
     if isinstance(n_factors, bool) or not isinstance(n_factors, (int, np.integer)) or n_factors < 1:
-        raise ValueError(f"n_factors must be a positive integer, got {n_factors!r}")
+        raise InputError(f"n_factors must be a positive integer, got {n_factors!r}")
     n_factors = int(n_factors)
     if isinstance(n_levels, (int, np.integer)) and not isinstance(n_levels, bool):
         levels = _check_levels([n_levels] * n_factors, "n_levels")
     else:
         levels = _check_levels(n_levels, "n_levels")
     if len(levels) != n_factors:
-        raise ValueError(f"n_levels has {len(levels)} entries but n_factors is {n_factors}")
+        raise InputError(f"n_levels has {len(levels)} entries but n_factors is {n_factors}")
     if not isinstance(design, str):
         raise TypeError(f"design must be a str, got {type(design).__name__}")
     key = design.strip()
     if key.lower() == "full":
         return full_factorial(levels)
     if not _NAME_RE.match(key):
-        raise ValueError(
+        raise InputError(
             f"unknown design {design!r}: expected 'full' or an orthogonal-array name such as 'L25' or 'L25(5^6)'"
         )
     p = parse_array_name(key)
     if n_factors > p + 1:
-        raise ValueError(
+        raise InputError(
             f"design {design!r} has only {p + 1} columns (L{p * p}({p}^{p + 1})) but {n_factors} factors were given"
         )
     bad = [i + 1 for i, n in enumerate(levels) if n != p]
     if bad:
-        raise ValueError(
+        raise InputError(
             f"design {design!r} needs exactly {p} levels per factor, but factor(s) {bad} have "
             f"{[levels[i - 1] for i in bad]} levels"
         )

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railsim.errors import InputError
 from railsim.plots import _pyplot, _save
 from railsim.studies.analysis import FactorAnalysis, StudyAnalysis
 
@@ -141,7 +142,7 @@ def _select(analysis: StudyAnalysis, factors: Sequence[str] | None) -> list[Fact
         factors = [factors]
     fas = [analysis.factor(p) for p in factors]
     if not fas:
-        raise ValueError("no factors to plot")
+        raise InputError("no factors to plot")
     return fas
 
 

@@ -29,6 +29,8 @@ import platform
 import time
 import traceback
 
+from railsim.errors import InputError
+
 #: Compiled vehicles of this worker process by (aero, contact, track, spec), at their default parameters.
 _MODELS: dict = {}
 
@@ -102,7 +104,7 @@ def response(model, name: str, options: dict) -> tuple[float | None, dict]:
             "notes": r.notes,
         }
         return r.speed, details
-    raise ValueError(f"unknown response {name!r}")
+    raise InputError(f"unknown response {name!r}")
 
 
 def _record_details(details: dict) -> dict:

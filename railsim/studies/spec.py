@@ -31,6 +31,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from railsim.errors import InputError
 from railsim.studies.analysis import Factor
 
 #: The paper's study (Sect. 3.5, Tables 3–4), shipped with the package.
@@ -40,7 +41,7 @@ RESPONSES = ("unsteady_critical_speed", "nonlinear_critical_speed", "linear_crit
 AERO = ("none", "steady", "unsteady")
 
 
-class StudyError(ValueError):
+class StudyError(InputError):
     """A study file that cannot be used (one line: file, element, field)."""
 
 
