@@ -50,7 +50,7 @@ bench-study: $(STAMP)     ## the paper's L25 study on 2 workers, and the paralle
 	$(PY) bench/study.py
 
 demo: $(STAMP)
-	$(PY) -m railsim.demo
+	$(PY) -m railsim.cli.demo
 
 clean:
 	rm -rf build *.egg-info railsim/*.so modelgen/*.so modelgen/runtime/_runtime.c .cache

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railsim.finite_differences import central_difference_jacobian
+from railsim.analysis.finite_differences import central_difference_jacobian
 
 
 def lambdify_baseline(model):
@@ -26,7 +26,7 @@ def lambdify_baseline(model):
 
     Parameters
     ----------
-    model : railsim.vehicle.VehicleModel
+    model : railsim.model.vehicle.VehicleModel
         The loaded vehicle; its contact table is given to the lambdified system.
 
     Returns
@@ -68,7 +68,7 @@ def fd_jacobian(rhs: Callable, t: float, x: np.ndarray, rel_step: float = 6e-6) 
     Returns
     -------
     numpy.ndarray
-        df/dx, shape (n, n), by :func:`railsim.finite_differences.central_difference_jacobian`.
+        df/dx, shape (n, n), by :func:`railsim.analysis.finite_differences.central_difference_jacobian`.
     """
     return central_difference_jacobian(rhs, t, x, rel_step * np.maximum(1.0, np.abs(x)))
 
@@ -130,15 +130,15 @@ def single_trajectory_critical_speed(model, *, start: float, lowest: float, step
 
     The linear critical speed (100 to 800 km/h, then above), the branches
     from the standard disturbances at ``start`` (one trajectory each,
-    ``railsim.critical.hunting_branches``) and each followed down by
-    ``railsim.critical.path_following`` (windows until the amplitude
+    ``railsim.stability.critical.hunting_branches``) and each followed down by
+    ``railsim.stability.critical.path_following`` (windows until the amplitude
     settles, bisection to 0.5 km/h); the lowest collapse.  Speeds in m/s.
     """
     import numpy as np
 
-    from railsim import critical
-    from railsim.parameters import MAX_SPEED
-    from railsim.stability import linear_critical_speed
+    from railsim.model.parameters import MAX_SPEED
+    from railsim.stability import critical
+    from railsim.stability.linear import linear_critical_speed
 
     linear_critical_speed(model, v_min=lowest, v_max=800 / 3.6, v_limit=MAX_SPEED)
     best = None

@@ -46,7 +46,7 @@ FRESH_EDITED_SPEC = """
 import json, sys, time
 t0 = time.perf_counter()
 from modelgen.generated import runtime_values
-from railsim.vehicle import VehicleModel, vehicle_library
+from railsim.model.vehicle import VehicleModel, vehicle_library
 t1 = time.perf_counter()
 model = VehicleModel(vehicle_library(sys.argv[1]), runtime_values(sys.argv[1]))
 t2 = time.perf_counter()

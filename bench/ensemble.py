@@ -37,9 +37,9 @@ SECONDS = 1.0
 def bench_ensemble(settings: Settings, rows: list[Row], checks: list[Check]) -> None:
     """Rows and checks of the ensemble benchmarks (see the module docstring)."""
     import railsim
-    from railsim import critical
-    from railsim.ensemble import default_threads, integrate_ensemble
-    from railsim.equilibrium import initial_state
+    from railsim.running.ensemble import default_threads, integrate_ensemble
+    from railsim.stability import critical
+    from railsim.stability.equilibrium import initial_state
 
     log("ensembles: 16 trajectories of S1002/60E1 under steady loads")
     model = railsim.load_vehicle(aero="steady", V=550 / 3.6)

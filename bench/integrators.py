@@ -95,7 +95,7 @@ def bench_rk4(model, rhs_call: float, settings: Settings, rows: list[Row], check
 
 def bench_dopri5(model, settings: Settings, rows: list[Row]) -> None:
     """DOPRI5 on the vehicle with and without the Poincaré event (y_w1 = 0, falling)."""
-    from railsim.equilibrium import initial_state
+    from railsim.stability.equilibrium import initial_state
 
     x0 = initial_state(model)
     k = model.state_names.index("y_w1")

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from harness import Check, Row, Settings, log, timed
 
-from railsim.finite_differences import central_difference_jacobian
+from railsim.analysis.finite_differences import central_difference_jacobian
 
 V_CASE = 550 / 3.6
 
@@ -55,10 +55,10 @@ def _central_fd(flow, x0: np.ndarray, T: float, scale: np.ndarray, step: float) 
 def bench_periodic(settings: Settings, rows: list[Row], checks: list[Check]) -> None:
     """Rows and checks of the periodic-orbit benchmarks (see the module docstring)."""
     import railsim
-    from railsim import critical
     from railsim.analysis import find_periodic_orbit
     from railsim.analysis.flow import TangentFlow
-    from railsim.equilibrium import equilibrium, initial_state
+    from railsim.stability import critical
+    from railsim.stability.equilibrium import equilibrium, initial_state
 
     quick = settings.quick
     log("periodic orbits: the 550 km/h wheelset cycle of S1002/60E1 (no aerodynamic loads)")

@@ -10,7 +10,7 @@ from harness import Row
 def bench_stability(rows: list[Row]) -> None:
     """The vehicle's linear critical speed: equilibrium, sweep and Brent refinement."""
     import railsim
-    from railsim.stability import eigen_analysis, linear_critical_speed
+    from railsim.stability.linear import eigen_analysis, linear_critical_speed
 
     model = railsim.load_vehicle(aero="none")
     t0 = time.perf_counter()

@@ -49,9 +49,9 @@ def bench_unsteady(settings: Settings, rows: list[Row], checks: list[Check]) -> 
     """Rows and checks of the unsteady-load benchmarks (see the module docstring)."""
     import railsim
     from railsim.analysis.lyapunov import lyapunov_spectrum, trace_mean
-    from railsim.critical import nonlinear_critical_speed
-    from railsim.equilibrium import initial_state
-    from railsim.unsteady import unsteady_critical_speed
+    from railsim.stability.critical import nonlinear_critical_speed
+    from railsim.stability.equilibrium import initial_state
+    from railsim.stability.unsteady import unsteady_critical_speed
 
     quick = settings.quick
     log("unsteady loads: Lyapunov exponents and the unsteady critical speed at 550 km/h")

@@ -11,9 +11,9 @@ their hashes).
 ``stale_files`` is the check behind ``modelgen check``.  ``compile_spec``
 gives the compiled library of any spec, cached by its ``structure_key`` (the
 spec without its numbers); the library holds no numbers: ``runtime_values``
-reads them from the spec, and ``railsim.vehicle`` gives them to the model
+reads them from the spec, and ``railsim.model.vehicle`` gives them to the model
 at every load.  (This module writes and compiles a spec's sources;
-``railsim.vehicle`` loads the result.)
+``railsim.model.vehicle`` loads the result.)
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from railsim.cli import main
+from railsim.cli.main import main
 
 
 def run_main(capsys, *argv: str) -> tuple[int, str, str]:

@@ -49,7 +49,7 @@ def vehicle():
 def hand_roles(*states: tuple[str, str, str, str, str], bodies: tuple[tuple[str, str], ...] = ()):
     """State roles declared by hand for a result built in a test: ``(name, kind, body, dof, unit)`` per state
     (kind ``position``, ``velocity``, ``internal`` or ``state``) and ``(body, role)`` per body."""
-    from railsim.state_roles import StateRoles
+    from railsim.model.state_roles import StateRoles
 
     info = [{"name": n, "kind": k, "body": b, "dof": d, "unit": u, "spin": False} for n, k, b, d, u in states]
     return StateRoles.declared(info, [{"name": b, "role": r, "bogie": None} for b, r in bodies])

@@ -1,4 +1,4 @@
-"""Attractor classification (railsim.attractors) on systems with known answers.
+"""Attractor classification (railsim.stability.attractors) on systems with known answers.
 
 - Stuart–Landau z' = (mu + i w) z - |z|^2 z: a stable cycle |z| = sqrt(mu) at
   w / 2 pi Hz (periodic); two of them with incommensurate frequencies 2 and
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import modelgen
-from railsim.attractors import ATTRACTOR_KINDS, attractor_of
+from railsim.stability.attractors import ATTRACTOR_KINDS, attractor_of
 
 
 def _osc(i):
@@ -67,8 +67,8 @@ def test_a_stable_cycle_is_periodic_with_its_size_and_frequency(stuart_landau):
 def test_a_cycle_reached_from_outside_is_undecided_until_it_settles(stuart_landau):
     # mu = 0.05: from |z| = 0.6 the size decays towards sqrt(0.05) = 0.224 with a decay that slows down
     # (rate 2 mu = 0.1 1/s near the cycle): not an equilibrium, though every early record shrinks
-    from railsim.attractors import classify
-    from railsim.ensemble import Watch, integrate_ensemble
+    from railsim.running.ensemble import Watch, integrate_ensemble
+    from railsim.stability.attractors import classify
 
     params = {"mu1": 0.05, "mu2": -1.0}
     watch = Watch(watch=tuple(stuart_landau.state_names), section="a1")

@@ -367,7 +367,7 @@ def flip_one_byte(path: Path, at: int) -> None:
 
 def test_untouched_generated_copy_passes_the_check(generated_copy):
     from modelgen.generated import check_generated
-    from railsim.vehicle import _generated_fingerprint
+    from railsim.model.vehicle import _generated_fingerprint
 
     out, spec = generated_copy
     assert check_generated(out, spec) == recorded_fingerprint(out)
@@ -376,7 +376,7 @@ def test_untouched_generated_copy_passes_the_check(generated_copy):
 
 
 def test_hand_edited_generated_c_is_refused(generated_copy):
-    from railsim.vehicle import _generated_fingerprint
+    from railsim.model.vehicle import _generated_fingerprint
 
     out, spec = generated_copy
     flip_one_byte(out / "paper_vehicle_model.c", 5000)
@@ -410,19 +410,19 @@ def test_missing_generated_file_or_build_key_is_refused(generated_copy):
 
 
 def test_vehicle_library_refuses_a_stale_generated_dir(generated_copy, monkeypatch):
-    import railsim.vehicle
+    import railsim.model.vehicle
 
     out, _ = generated_copy
     flip_one_byte(out / "paper_vehicle.md", 100)
-    monkeypatch.setattr(railsim.vehicle, "REPO_GENERATED", out)
+    monkeypatch.setattr(railsim.model.vehicle, "REPO_GENERATED", out)
     with pytest.raises(StaleModelError, match="paper_vehicle.md differs from what was generated"):
-        railsim.vehicle.vehicle_library()
+        railsim.model.vehicle.vehicle_library()
 
 
 def test_the_check_is_fast_and_imports_no_sympy():
     code = (
         "import sys, time\n"
-        "from railsim.vehicle import REPO_GENERATED, _generated_fingerprint\n"
+        "from railsim.model.vehicle import REPO_GENERATED, _generated_fingerprint\n"
         "t0 = time.perf_counter()\n"
         "assert _generated_fingerprint(REPO_GENERATED)\n"
         "print(1000 * (time.perf_counter() - t0))\n"

@@ -117,7 +117,7 @@ def test_a_numerical_blow_up_is_diverged_not_flange(capsys, tmp_path):
     )
     assert_one_line_failure(rc, err, EXIT_NUMERICAL, "stopped early (diverged): numerical blow-up")
     assert "shorten the step" in err
-    from railsim.simulate import SimulationResult
+    from railsim.running.simulate import SimulationResult
 
     partial = SimulationResult.load(out)  # what was computed is kept, and says it is partial
     assert partial.status == "diverged" and partial.t[-1] < 2.0
@@ -125,7 +125,7 @@ def test_a_numerical_blow_up_is_diverged_not_flange(capsys, tmp_path):
 
 
 def test_an_unexpected_error_is_one_line_and_debug_shows_the_traceback(capsys, monkeypatch):
-    import railsim.cli as cli
+    import railsim.cli.main as cli
 
     def broken(args):
         raise RuntimeError("a bug\nover two lines")
@@ -198,7 +198,7 @@ def test_an_interrupted_run_keeps_its_partial_result(tmp_path, sig):
     assert "Traceback" not in err
     last = [ln for ln in err.splitlines() if ln.strip()][-1]
     assert last.startswith("railsim simulate: interrupted at t = ") and "partial result" in last
-    from railsim.simulate import SimulationResult
+    from railsim.running.simulate import SimulationResult
 
     partial = SimulationResult.load(good)
     assert partial.status == "interrupted" and partial.partial and 0 < partial.t[-1] < 3000
@@ -341,7 +341,7 @@ def test_only_the_expected_failures_are_bad_input_and_a_bare_value_error_is_a_bu
     from modelgen.errors import BuildError, SpecError
     from modelgen.errors import UnknownNameError as UnknownModelName
     from modelgen.expr import ExpressionError
-    from railsim.cli import exit_status
+    from railsim.cli.main import exit_status
     from railsim.errors import InputError, NumericalError, UnknownNameError, UsageError
 
     assert exit_status(ValueError("a bug's ValueError")) is None  # internal error, not "bad input"

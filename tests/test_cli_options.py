@@ -18,7 +18,7 @@ import pytest
 from cli_helpers import run_main
 from conftest import REFERENCE
 
-from railsim.cli import _parser, main, parse_param_sources
+from railsim.cli.main import _parser, main, parse_param_sources
 from railsim.errors import EXIT_INPUT, EXIT_USAGE, UsageError
 
 VEHICLE_COMMANDS = [
@@ -163,7 +163,7 @@ def test_a_parameters_table_is_read_and_applied(tmp_path, capsys):
 
 
 def test_spec_reaches_load_vehicle(monkeypatch, capsys, tmp_path):
-    import railsim.vehicle
+    import railsim.model.vehicle
 
     seen = {}
 
@@ -174,7 +174,7 @@ def test_spec_reaches_load_vehicle(monkeypatch, capsys, tmp_path):
         seen.update(kwargs)
         raise Stop
 
-    monkeypatch.setattr(railsim.vehicle, "load_vehicle", fake)
+    monkeypatch.setattr(railsim.model.vehicle, "load_vehicle", fake)
     spec = tmp_path / "mine.toml"
     assert main(["stability", "--spec", str(spec), "--wheel", "S1002", "--cant", "1/30"]) == 1  # Stop: a "bug"
     assert "internal error: Stop" in capsys.readouterr().err
@@ -196,7 +196,7 @@ def test_a_missing_or_bad_spec_is_one_line_exit_3(capsys, tmp_path, command):
 
 
 def test_pair_names_split_at_explicit_separators_and_around_absolute_paths(tmp_path):
-    from railsim.vehicle import _split_pair
+    from railsim.model.vehicle import _split_pair
 
     w, r = tmp_path / "w.prw", tmp_path / "r.prr"
     w.write_text("x")
@@ -335,7 +335,7 @@ def _study_args(tmp_path, *extra: str) -> tuple[argparse.Namespace, object]:
 
 
 def test_study_vehicle_options_override_the_study_file(tmp_path):
-    from railsim.cli_study import _override_vehicle
+    from railsim.cli.study import _override_vehicle
 
     known = {"K_py", "C_sy", "K_px", "V"}
     args, spec = _study_args(tmp_path)

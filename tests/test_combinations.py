@@ -160,7 +160,7 @@ def test_label_text():
 
 
 def test_plot_writes_a_png(hunting, tmp_path):
-    from railsim.plots import plot_combination_spectrum
+    from railsim.plots.figures import plot_combination_spectrum
 
     t, x, _ = hunting
     rows = combination_peaks(t, x, F_A)

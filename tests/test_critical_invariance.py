@@ -15,8 +15,8 @@ from __future__ import annotations
 import pytest
 
 import railsim
-from railsim import critical
-from railsim.hunting import EnsembleSettings
+from railsim.stability import critical
+from railsim.stability.hunting import EnsembleSettings
 
 CASES = {
     "step 25": (25.0, EnsembleSettings()),
@@ -68,7 +68,7 @@ def test_the_command_and_the_demo_give_the_figures_of_railsim_stability(capsys, 
     contact-jump warning and smoothed figure, and the demo prints the nonlinear critical speed of the command."""
     import json
 
-    from railsim.demo import critical_case
+    from railsim.cli.demo import critical_case
     from tests.cli_helpers import run_main
 
     rc, out, err = run_main(capsys, "stability", "--json")
@@ -93,7 +93,7 @@ def test_the_command_and_the_demo_give_the_figures_of_railsim_stability(capsys, 
 def test_the_bifurcation_type_says_where_the_hunting_is_born():
     from types import SimpleNamespace as NS
 
-    from railsim.critical import bifurcation_type
+    from railsim.stability.critical import bifurcation_type
 
     def report(speed, smoothed=None, warnings=()):
         return NS(critical=NS(speed=speed), smoothed=None if smoothed is None else NS(speed=smoothed),

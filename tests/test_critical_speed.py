@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 import railsim
-from railsim import critical
 from railsim.analysis import find_periodic_orbit
 from railsim.analysis.flow import TangentFlow
-from railsim.equilibrium import equilibrium, initial_state
 from railsim.jsonout import strict
+from railsim.stability import critical
+from railsim.stability.equilibrium import equilibrium, initial_state
 
 V_START = 550 / 3.6
 
@@ -131,7 +131,7 @@ def test_strict_json_has_no_nan_or_infinity():
 
 
 def test_critical_speed_command_prints_the_contract_keys_as_strict_json(capsys):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     rc = main(
         [
@@ -178,7 +178,7 @@ def test_critical_speed_command_prints_the_contract_keys_as_strict_json(capsys):
 
 
 def test_critical_speed_command_rejects_bad_input_in_one_line(capsys):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     assert main(["critical-speed", "--method", "guess", "--quiet"]) == 2
     assert main(["critical-speed", "--aero", "unsteady", "--method", "ramp", "--quiet"]) == 2

@@ -1,4 +1,4 @@
-"""Ensembles in C (railsim.ensemble): many trajectories in one call, each exactly a single run.
+"""Ensembles in C (railsim.running.ensemble): many trajectories in one call, each exactly a single run.
 
 Known answers:
 - a member is the single RK4 run of its start and parameters, bit for bit,
@@ -17,9 +17,9 @@ import pytest
 
 import modelgen
 import railsim
-from railsim.ensemble import Watch, integrate_ensemble, member_parameters
-from railsim.equilibrium import initial_state
-from railsim.state_roles import state_roles, wheelset_lateral
+from railsim.model.state_roles import state_roles, wheelset_lateral
+from railsim.running.ensemble import Watch, integrate_ensemble, member_parameters
+from railsim.stability.equilibrium import initial_state
 
 
 @pytest.fixture(scope="module")

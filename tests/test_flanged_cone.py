@@ -37,7 +37,7 @@ from railsim.contact.profiles import (
     rail_60e1,
     s1002_radius_increment_mm,
 )
-from railsim.vehicle import _split_pair
+from railsim.model.vehicle import _split_pair
 
 LAMBDAS = (0.01, 0.03, 0.1, 0.2, 0.3, 0.49)
 #: Conicities of the flange-contact table in the report.

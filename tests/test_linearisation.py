@@ -15,17 +15,17 @@ import pytest
 from cli_helpers import run_main
 
 import railsim
-import railsim.stability
+import railsim.stability.linear
 from railsim.contact.tables import ContactTable, conical_table
-from railsim.equilibrium import EquilibriumError
-from railsim.linearisation import (
+from railsim.stability.equilibrium import EquilibriumError
+from railsim.stability.linear import NoCrossingError, linear_critical_speed
+from railsim.stability.linearisation import (
     SMOOTHING_HALF_WIDTH,
     jump_warnings,
     smoothed_linear_critical_speed,
     smoothed_table,
     table_jumps,
 )
-from railsim.stability import NoCrossingError, linear_critical_speed
 
 
 @pytest.fixture(scope="module")
@@ -115,14 +115,14 @@ def test_a_sweep_that_loses_its_equilibrium_stops_with_a_note_in_km_h(capsys, mo
     (SciPy 1.17 finds one at 1500 km/h where an earlier one did not), so the loss is made here: every
     equilibrium from 500 km/h on fails.  The note says where in km/h (not V in m/s), in the JSON and
     in the human output."""
-    at = railsim.stability._Linearisation.at
+    at = railsim.stability.linear._Linearisation.at
 
     def failing_at(self, value):
         if value >= 500 / 3.6 - 1e-9:
             raise EquilibriumError("equilibrium: no method converged (made to fail by the test)")
         return at(self, value)
 
-    monkeypatch.setattr(railsim.stability._Linearisation, "at", failing_at)
+    monkeypatch.setattr(railsim.stability.linear._Linearisation, "at", failing_at)
     rc, out, err = run_main(capsys, "stability", "--aero", "none", "--speeds", "300:700:50", "--json")
     assert rc == 0, err
     d = json.loads(out)

@@ -18,7 +18,7 @@ import modelgen
 import railsim
 from railsim.analysis import find_periodic_orbit
 from railsim.analysis.lyapunov import lyapunov_spectrum, trace_mean
-from railsim.equilibrium import initial_state
+from railsim.stability.equilibrium import initial_state
 
 LORENZ = ["sigma*(y - x)", "x*(rho - z) - y", "x*y - beta*z"]
 

@@ -10,11 +10,11 @@ import pytest
 import railsim
 from modelgen.elements import WheelRailContact
 from modelgen.outputs import OUTPUT_QUANTITIES
-from railsim.equilibrium import equilibrium, initial_state
-from railsim.output_channels import output_info, wheel_channels
-from railsim.safety import prudhomme_limit, safety_quotients
-from railsim.simulate import MAX_DEFAULT_ROWS, SimulationResult, default_output_dt, simulate
-from railsim.state_roles import state_roles
+from railsim.assessment.safety import prudhomme_limit, safety_quotients
+from railsim.model.output_channels import output_info, wheel_channels
+from railsim.model.state_roles import state_roles
+from railsim.running.simulate import MAX_DEFAULT_ROWS, SimulationResult, default_output_dt, simulate
+from railsim.stability.equilibrium import equilibrium, initial_state
 
 WHEELS = [f"{s}{i}" for i in range(1, 5) for s in "LR"]
 
@@ -228,7 +228,7 @@ def test_simulate_command_writes_outputs_and_reports_their_maxima(capsys, tmp_pa
 
     import xarray as xr
 
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     out = tmp_path / "run.nc"
     rc = main(["simulate", "--speed", "550", "--t-end", "0.5", "--outputs", "--out", str(out), "--json", "--quiet"])
@@ -245,7 +245,7 @@ def test_simulate_command_writes_outputs_and_reports_their_maxima(capsys, tmp_pa
 
 
 def test_storage_options_need_an_out_file(capsys):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     assert main(["simulate", "--speed", "300", "--t-end", "0.1", "--float32"]) == 2
     assert "give --out FILE.nc" in capsys.readouterr().err

@@ -12,9 +12,9 @@ import pytest
 from conftest import hand_roles, moving
 
 import railsim
-import railsim.plots as plots
-from railsim.equilibrium import initial_state
-from railsim.plots import (
+import railsim.plots.figures as plots
+from railsim.model.state_roles import state_roles
+from railsim.plots.figures import (
     MIN_MAP_POINTS,
     critical_shape,
     display_unit,
@@ -25,9 +25,9 @@ from railsim.plots import (
     short_note,
     state_label,
 )
-from railsim.simulate import SimulationResult
-from railsim.simulation_plots import poincare_crossings, settled_start, warn_short_map, write_simulation_plots
-from railsim.state_roles import state_roles
+from railsim.plots.simulation import poincare_crossings, settled_start, warn_short_map, write_simulation_plots
+from railsim.running.simulate import SimulationResult
+from railsim.stability.equilibrium import initial_state
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -55,7 +55,7 @@ def _figure_facts(fig) -> dict:
 
 @contextlib.contextmanager
 def spy_figures():
-    """Record the facts of every figure saved through railsim.plots (it is then written as usual)."""
+    """Record the facts of every figure saved through railsim.plots.figures (it is then written as usual)."""
     seen: list[dict] = []
     original = plots._save
 
@@ -322,7 +322,7 @@ def test_enough_stroboscopic_points_give_no_warning(unsteady_run, capsys):
 
 
 def test_simulate_command_writes_the_figures(tmp_path, capsys):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     d = tmp_path / "plots"
     # hunting at 550 km/h: y_w1 crosses 0 about 21 times a second
@@ -338,7 +338,7 @@ def test_simulate_command_writes_the_figures(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def stability():
-    from railsim.stability import critical_mode, critical_value, eigen_sweep
+    from railsim.stability.linear import critical_mode, critical_value, eigen_sweep
 
     model = railsim.load_vehicle(aero="none")
     sweep = eigen_sweep(model, "V", np.arange(100.0, 1500.0, 50.0) / 3.6)
@@ -421,8 +421,8 @@ def test_plot_units_come_from_the_model_when_the_result_has_them(tmp_path):
     """A state whose name says nothing (a build_ode model) is drawn in the unit its result records."""
     import matplotlib.axes
 
-    from railsim.plots import plot_sections, state_units
-    from railsim.simulate import SimulationResult
+    from railsim.plots.figures import plot_sections, state_units
+    from railsim.running.simulate import SimulationResult
 
     t = np.linspace(0.0, 1.0, 101)
     X = np.column_stack([1e-3 * np.sin(2 * np.pi * t), 1e-3 * np.cos(2 * np.pi * t)])

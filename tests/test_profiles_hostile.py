@@ -270,7 +270,7 @@ def _bad_files(workdir: Path) -> dict[str, tuple[str, Path]]:
     "case", ["mm_as_m", "upside_down", "noisy", "huge_value", "no_point_end", "wheel_as_rail", "binary", "empty"]
 )
 def test_cli_contact_reports_a_bad_profile_file_in_one_line(workdir, capsys, case):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     kind, path = _bad_files(workdir)[case]
     args = ["contact", "--wheel", str(path)] if kind == "wheel" else ["contact", "--rail", str(path)]

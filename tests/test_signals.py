@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from railsim.analysis import dominant_frequency, spectrum
-from railsim.simulate import SimulationResult
+from railsim.running.simulate import SimulationResult
 
 #: 5 s at 1 kHz: FFT bins every 0.2 Hz, so the nearest bin can be 0.1 Hz off.
 T = np.arange(5000) * 1e-3

@@ -15,8 +15,8 @@ from conftest import REPO
 import modelgen
 import railsim
 from railsim.analysis import harmonics, spectrum
-from railsim.equilibrium import equilibrium, initial_state, residual_scale
-from railsim.simulate import SimulationResult, simulate
+from railsim.running.simulate import SimulationResult, simulate
+from railsim.stability.equilibrium import equilibrium, initial_state, residual_scale
 
 RAILSIM = str(Path(sys.executable).parent / "railsim")
 
@@ -196,7 +196,7 @@ def test_cli_bad_arguments_fail_in_one_line(args, fragment):
 
 
 def test_dopri5_poincare_section_on_the_vehicle():
-    from railsim.simulate import POINCARE_SECTION
+    from railsim.running.simulate import POINCARE_SECTION
 
     model = railsim.load_vehicle(aero="steady", V=550 / 3.6)
     x0 = initial_state(model)

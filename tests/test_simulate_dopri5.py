@@ -20,8 +20,8 @@ import pytest
 
 import modelgen
 import railsim
-from railsim.equilibrium import initial_state
-from railsim.simulate import Event, SimulationResult, simulate
+from railsim.running.simulate import Event, SimulationResult, simulate
+from railsim.stability.equilibrium import initial_state
 
 W = 2.0  # oscillator frequency [rad/s]
 

@@ -9,9 +9,9 @@ import pytest
 
 import railsim
 from modelgen.generated import DEFAULT_SPEC, runtime_values, structure_key
-from railsim.equilibrium import equilibrium
 from railsim.errors import InputError
-from railsim.vehicle import vehicle_library
+from railsim.model.vehicle import vehicle_library
+from railsim.stability.equilibrium import equilibrium
 
 
 def _edited(tmp_path: Path, name: str, old: str, new: str) -> Path:

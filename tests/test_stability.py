@@ -16,8 +16,8 @@ import modelgen
 import railsim
 from modelgen.generated import runtime_values
 from railsim.contact.tables import conical_table
-from railsim.stability import NoCrossingError, critical_value, eigen_analysis, eigen_sweep, linear_critical_speed
-from railsim.vehicle import VehicleModel, vehicle_library
+from railsim.model.vehicle import VehicleModel, vehicle_library
+from railsim.stability.linear import NoCrossingError, critical_value, eigen_analysis, eigen_sweep, linear_critical_speed
 
 RAILSIM = str(Path(sys.executable).parent / "railsim")
 SINGLE = SPECS / "single_wheelset.toml"

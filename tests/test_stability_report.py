@@ -1,6 +1,6 @@
 """The stability report behind ``railsim stability`` (issue 13: the CLI keeps argument parsing and printing only).
 
-:func:`railsim.stability_report.stability_report` takes the vehicle and the
+:func:`railsim.stability.report.stability_report` takes the vehicle and the
 speeds in m/s and returns the sweep, the linear critical speed, the range
 searched, the contact-jump warnings, the smoothed linearisation and the notes;
 ``as_dict()`` is the JSON of ``railsim stability --json``, unchanged.
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import railsim
-from railsim.cli import main
+from railsim.cli.main import main
 from railsim.jsonout import dumps
-from railsim.parameters import MAX_SPEED
-from railsim.stability_report import StabilityReport, stability_report
+from railsim.model.parameters import MAX_SPEED
+from railsim.stability.report import StabilityReport, stability_report
 
 #: The command's default sweep, 100:1500:25 km/h, in m/s.
 DEFAULT_SPEEDS = np.arange(100.0, 1500.0 + 12.5, 25.0) / 3.6

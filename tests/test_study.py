@@ -103,7 +103,7 @@ def test_local_pool_and_dask_cluster_agree(tmp_path):
 def test_kill_9_then_rerun_loses_and_repeats_nothing(tmp_path):
     study = write_study(tmp_path, STUDY.format(extra=", 7.5e6, 8.2e6"))  # 8 cases + nominal
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "railsim.cli", "study", "run", str(study), "--out", str(out), "--workers", "1"]
+    cmd = [sys.executable, "-m", "railsim.cli.main", "study", "run", str(study), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     cases = out / "cases"
     deadline = time.monotonic() + 240
@@ -129,7 +129,7 @@ def test_kill_9_then_rerun_loses_and_repeats_nothing(tmp_path):
 
 
 def test_a_failing_case_is_recorded_and_the_others_finish(tmp_path, capsys):
-    from railsim.cli import main
+    from railsim.cli.main import main
 
     text = STUDY.format(extra="").replace(
         'param = "C_sy"\nlevels = [4.7e4, 7.0e4]', 'param = "M_w"\nlevels = [2000.0, -1.0]'

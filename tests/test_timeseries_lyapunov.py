@@ -31,7 +31,7 @@ from railsim.analysis import (
     lyapunov_from_series,
     mutual_information_lag,
 )
-from railsim.plots import plot_lyapunov_convergence
+from railsim.plots.figures import plot_lyapunov_convergence
 
 LORENZ = np.array([0.9056, 0.0, -14.572])
 DT_LORENZ = 0.01

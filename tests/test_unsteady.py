@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import railsim
-from railsim.cli import main
-from railsim.unsteady import forcing_period, response_at
+from railsim.cli.main import main
+from railsim.stability.unsteady import forcing_period, response_at
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import railsim
-from railsim.finite_differences import central_difference_jacobian, richardson_jacobian
+from railsim.analysis.finite_differences import central_difference_jacobian, richardson_jacobian
 
 WHEELSET_DOFS = ("y", "psi", "beta")
 BODY_DOFS = ("y", "z", "phi", "beta", "psi")
@@ -125,7 +125,7 @@ def _typical_sizes(model) -> np.ndarray:
 def fd_jacobian_with_noise(model, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Central differences of ``model.rhs`` and an estimate of their rounding noise, both shape (n, n).
 
-    The differences are :func:`railsim.finite_differences.central_difference_jacobian`'s.
+    The differences are :func:`railsim.analysis.finite_differences.central_difference_jacobian`'s.
 
     The step of column j is h_j = FD_STEP max(|x_j|, typical size).  The noise
     of row i is read off the second differences f(x + h e_j) + f(x - h e_j)
@@ -161,7 +161,7 @@ def fd_around_equilibrium():
     exercised too (the pattern does not depend on parameter values); the
     equilibrium does not depend on them.
     """
-    from railsim.equilibrium import equilibrium
+    from railsim.stability.equilibrium import equilibrium
 
     model = railsim.load_vehicle()
     for name in ("C_px", "C_py", "C_sx"):

@@ -18,8 +18,8 @@ from railsim.analysis import (
     vibration_form,
 )
 from railsim.analysis.vibration_forms import wrap_degrees
-from railsim.simulate import SimulationResult
-from railsim.state_roles import StateRoles, state_roles, vehicle_dofs
+from railsim.model.state_roles import StateRoles, state_roles, vehicle_dofs
+from railsim.running.simulate import SimulationResult
 
 NAMES = ("y_w1", "y_w3", "y_f1", "psi_w1", "phi_c")
 AMPS = np.array([4e-3, 1.5e-3, 3e-3, 2e-3, 0.4e-3])  # [m] and [rad]
@@ -178,7 +178,7 @@ WINDOW = 15.0  # [s] analysed, the final part of 20 s runs (the hunting amplitud
 @pytest.fixture(scope="module")
 def runs():
     import railsim
-    from railsim.equilibrium import initial_state
+    from railsim.stability.equilibrium import initial_state
 
     out = {}
     for aero in ("steady", "unsteady"):
@@ -244,7 +244,7 @@ def test_vibration_form_keys_are_the_paper_numbering(runs):
 
 
 def test_plots_write_pngs(runs, forms, tmp_path):
-    from railsim.plots import plot_body_sections, plot_normalised_forms, plot_vibration_forms
+    from railsim.plots.figures import plot_body_sections, plot_normalised_forms, plot_vibration_forms
 
     fs = forms.forms
     paths = [

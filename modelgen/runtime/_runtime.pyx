@@ -671,7 +671,7 @@ cdef class CompiledModel:
 
         ``a`` holds the member-major arrays (p, section_value, t, x, carry, status, steps, n_sec, sec_t,
         sec_x, sec_range, n_strobe, strobe_t, strobe_x, rec_min, rec_max, ctrl, n_rhs, watch, guard,
-        load), written in place; ``o`` the options (see :mod:`railsim.ensemble`, which builds both).
+        load), written in place; ``o`` the options (see :mod:`railsim.running.ensemble`, which builds both).
         """
         if method not in ("rk4", "dopri5"):
             raise ValueError(f"ensemble method must be rk4 or dopri5, got {method!r}")

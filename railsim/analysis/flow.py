@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railsim.errors import InputError, NumericalError
-from railsim.stability import neutral_states
+from railsim.model.state_roles import neutral_states
 
 
 class FlowError(NumericalError):

@@ -40,7 +40,7 @@ import numpy as np
 
 from railsim.analysis.flow import FlowError
 from railsim.errors import InputError
-from railsim.stability import neutral_states
+from railsim.model.state_roles import neutral_states
 
 #: At most this many rows of convergence history are kept.
 HISTORY_ROWS = 1000

@@ -50,6 +50,7 @@ import numpy as np
 
 from railsim.analysis.flow import FlowError, TangentFlow
 from railsim.errors import InputError, NumericalError, UnknownNameError
+from railsim.units import kmh
 
 
 class ContinuationError(NumericalError):
@@ -808,7 +809,7 @@ def _report(progress: bool, callback, orbit: PeriodicOrbit, param: str) -> None:
         callback(orbit)
     if progress:
         big = float(np.max(np.abs(orbit.nontrivial_multipliers()))) if orbit.nontrivial_multipliers().size else 0.0
-        value = f"{3.6 * orbit.param:.3f} km/h" if param == "V" else f"{orbit.param:.6g}"  # V: the speed [m/s]
+        value = f"{kmh(orbit.param):.3f} km/h" if param == "V" else f"{orbit.param:.6g}"  # V: the speed [m/s]
         sys.stderr.write(
             f"  {param} = {value}: T = {orbit.period:.6g} s, max |multiplier| {big:.4f} "
             f"({'stable' if orbit.stable else 'unstable'})\n"

@@ -1,6 +1,6 @@
 """Vibration forms of harmonic components (paper, Sect. 3.3, Figs. 16–20).
 
-In: a response (a :class:`railsim.simulate.SimulationResult`, or sample
+In: a response (a :class:`railsim.running.simulate.SimulationResult`, or sample
 times and a state array) and a frequency [Hz].
 Out: :class:`VibrationForm` — the amplitude A_i and phase α_i of every DOF's
 component ``A_i cos(2π f t + α_i)`` at that frequency, i.e. the vector
@@ -33,8 +33,8 @@ runs or frequencies; :func:`compare_forms` therefore compares phases
 relative to a reference DOF of each form.
 
 DOFs. Which DOFs are translations [m] and which rotations [rad], and the
-paper's numbering of the 17 DOFs (:func:`railsim.state_roles.vehicle_dofs`),
-come from the model's state roles (:mod:`railsim.state_roles`), carried by
+paper's numbering of the 17 DOFs (:func:`railsim.model.state_roles.vehicle_dofs`),
+come from the model's state roles (:mod:`railsim.model.state_roles`), carried by
 every form (``units``, ``numbers``).
 """
 
@@ -48,7 +48,7 @@ import numpy as np
 from railsim.analysis.combinations import combination_peaks, peak_frequency
 from railsim.analysis.signals import hann_coefficients, harmonics, spectrum
 from railsim.errors import InputError, UnknownNameError
-from railsim.state_roles import StateRoles, is_rotation, state_roles, vehicle_dofs
+from railsim.model.state_roles import StateRoles, is_rotation, state_roles, vehicle_dofs
 
 #: SI units of the DOFs of a vibration form: translations and rotations.
 FORM_UNITS = ("m", "rad")
@@ -90,7 +90,7 @@ class VibrationForm:
         SI unit of each DOF, ``m`` (a translation) or ``rad`` (a rotation),
         from the model's state roles (keyword only, required).
     numbers : tuple of int or None
-        The paper's number of each DOF (:func:`railsim.state_roles.vehicle_dofs`),
+        The paper's number of each DOF (:func:`railsim.model.state_roles.vehicle_dofs`),
         None for a DOF outside them; all None when not given.
     """
 
@@ -273,7 +273,7 @@ def vibration_form(
         A result (its states named ``names`` are used), or samples of shape
         (n_samples, len(names)) whose columns are ``names``.
     names : sequence of str, optional
-        The DOFs; the paper's 17 (:func:`railsim.state_roles.vehicle_dofs`) by default.
+        The DOFs; the paper's 17 (:func:`railsim.model.state_roles.vehicle_dofs`) by default.
     frequency : float
         The frequency [Hz], in (0, Nyquist]. With ``refine_on`` an
         approximation, refined below the FFT bin.
@@ -297,7 +297,7 @@ def vibration_form(
         Stored on the form.
     states : model, result or StateRoles, optional
         Whose states ``names`` are (their units and the paper's numbering,
-        :func:`railsim.state_roles.state_roles`); by default the result's.
+        :func:`railsim.model.state_roles.state_roles`); by default the result's.
     units : sequence of str, optional
         For array samples without ``states``: the SI unit of each column,
         ``m`` or ``rad`` (the form then has no paper numbers).
@@ -681,7 +681,7 @@ def steady_unsteady_forms(
     window : float, optional
         Final seconds of each run analysed (the settled response) [s]; all of it for None.
     names : sequence of str, optional
-        The DOFs; the paper's 17 (:func:`railsim.state_roles.vehicle_dofs` of the steady result) by default.
+        The DOFs; the paper's 17 (:func:`railsim.model.state_roles.vehicle_dofs` of the steady result) by default.
     reference : str
         The DOF whose spectrum gives f_s and f_u, and the phase reference of the raw comparisons.
     max_order : int

@@ -55,7 +55,7 @@ from railsim.contact.standard_profiles import (
     uic60,
 )
 
-#: The former private name of :data:`railsim.contact.profile_io.PROFILE_SUFFIXES` (railsim.vehicle uses it).
+#: The former private name of :data:`railsim.contact.profile_io.PROFILE_SUFFIXES` (railsim.model.vehicle uses it).
 _PROFILE_SUFFIXES = PROFILE_SUFFIXES
 
 __all__ = [

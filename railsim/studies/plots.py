@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from railsim.errors import InputError
-from railsim.plots import _pyplot, _save
+from railsim.plots.figures import _pyplot, _save
 from railsim.studies.analysis import FactorAnalysis, StudyAnalysis
 
 __all__ = ["plot_box_plots", "plot_level_means"]

@@ -11,13 +11,13 @@ Responses and their ``[study.options]`` (speeds in km/h, the study file's and th
 record's unit; :func:`response` itself returns m/s, as the Python API does):
 
 ``unsteady_critical_speed``
-    :func:`railsim.unsteady.unsteady_critical_speed` (``start_kmh`` 550,
+    :func:`railsim.stability.unsteady.unsteady_critical_speed` (``start_kmh`` 550,
     ``min_kmh`` 150, ``step_kmh`` 25, ``dt`` 1e-4; no steady comparison).
 ``nonlinear_critical_speed``
-    :func:`railsim.critical.nonlinear_critical_speed` by path following
+    :func:`railsim.stability.critical.nonlinear_critical_speed` by path following
     (``start_kmh``, ``min_kmh``, ``step_kmh``).
 ``linear_critical_speed``
-    :func:`railsim.stability.linear_critical_speed` (``min_kmh`` 100,
+    :func:`railsim.stability.linear.linear_critical_speed` (``min_kmh`` 100,
     ``max_kmh`` 800: the first range scanned, extended up to ``limit_kmh``,
     default 2000 km/h, when it holds no crossing).
 """
@@ -30,6 +30,7 @@ import time
 import traceback
 
 from railsim.errors import InputError
+from railsim.units import from_kmh, kmh
 
 #: Compiled vehicles of this worker process by (aero, contact, track, spec), at their default parameters.
 _MODELS: dict = {}
@@ -73,27 +74,27 @@ def response(model, name: str, options: dict) -> tuple[float | None, dict]:
     ``options`` are the study file's ``[study.options]`` (speeds in km/h).
     """
     if name == "linear_critical_speed":
-        from railsim.stability import linear_critical_speed
+        from railsim.stability.linear import linear_critical_speed
 
         c = linear_critical_speed(
             model,
-            v_min=options.get("min_kmh", 100.0) / 3.6,
-            v_max=options.get("max_kmh", 800.0) / 3.6,
-            v_limit=options.get("limit_kmh", 2000.0) / 3.6,
+            v_min=from_kmh(options.get("min_kmh", 100.0)),
+            v_max=from_kmh(options.get("max_kmh", 800.0)),
+            v_limit=from_kmh(options.get("limit_kmh", 2000.0)),
         )
         return c.speed, {"frequency_hz": float(c.frequency_hz), "mode": c.mode}
-    start = options.get("start_kmh", 550.0) / 3.6
-    lowest = options.get("min_kmh", 150.0) / 3.6
-    step = options.get("step_kmh", 25.0) / 3.6
+    start = from_kmh(options.get("start_kmh", 550.0))
+    lowest = from_kmh(options.get("min_kmh", 150.0))
+    step = from_kmh(options.get("step_kmh", 25.0))
     if name == "nonlinear_critical_speed":
-        from railsim.critical import nonlinear_critical_speed
+        from railsim.stability.critical import nonlinear_critical_speed
 
         r = nonlinear_critical_speed(
             model, method="path", start=start, lowest=lowest, step=step, linear=False, characterise_attractor=False
         )
         return r.speed, {"notes": r.notes}
     if name == "unsteady_critical_speed":
-        from railsim.unsteady import unsteady_critical_speed
+        from railsim.stability.unsteady import unsteady_critical_speed
 
         r = unsteady_critical_speed(
             model, start=start, lowest=lowest, step=step, steady=False, dt=options.get("dt", 1e-4)
@@ -112,7 +113,7 @@ def _record_details(details: dict) -> dict:
     out = dict(details)
     if "bracket" in out:
         b = out.pop("bracket")
-        out["bracket_kmh"] = None if b is None else [3.6 * v for v in b]
+        out["bracket_kmh"] = None if b is None else [kmh(v) for v in b]
     return out
 
 
@@ -137,7 +138,7 @@ def run_case(study: dict, case: dict) -> dict:
         record["model_hash"] = getattr(model, "fingerprint", None)
         model = model.with_params({**study["parameters"], **case["params"]})
         speed, details = response(model, study["response"], study["options"])
-        value = None if speed is None else 3.6 * speed  # the record's unit: km/h
+        value = None if speed is None else kmh(speed)  # the record's unit: km/h
         details = _record_details(details)
         record["details"] = details
         if value is None:

@@ -96,7 +96,7 @@ def _local(study: dict, cases: list[dict], workers: int):
 def _ignore_sigint() -> None:
     """Workers leave Ctrl-C to the parent, which stores what is finished and stops them (no worker tracebacks),
     and run their ensembles on one thread each (the pool's processes already share the cores:
-    :func:`railsim.ensemble.default_threads`)."""
+    :func:`railsim.running.ensemble.default_threads`)."""
     import os
     import signal
 

@@ -1,0 +1,199 @@
+"""Running-safety quotients of a run against the usual limits.
+
+In: a :class:`~railsim.running.simulate.SimulationResult` of the vehicle (its output
+channels, chosen by what they are, :mod:`railsim.model.output_channels`: wheel
+loads ``Q``, ``Y/Q``, ``sum Y``, the bump stops' engaged flags and
+deflections) and its parameters.
+Out: :class:`SafetyReport` — per criterion the largest value over the
+assessed window, where and when it occurs, the limit and whether it is met.
+
+Criteria (all evaluated on the 2 m sliding mean of the signal, as EN 14363
+prescribes for Y/Q and sum Y, and also reported unfiltered):
+
+- derailment quotient ``|Y/Q| <= 0.8`` per wheel (EN 14363 uses 0.8 in
+  curves of radius >= 250 m; on straight track the quotient is far below);
+  the absolute value is taken, so the wheel pushed onto its flange is
+  covered whichever side it is;
+- track-shifting force ``|sum Y| <= 10 + P/3`` kN per wheelset, with ``P``
+  the static axle load in kN (Prud'homme);
+- wheel unloading ``dQ/Q0 = (Q0 - Q)/Q0 <= 0.9`` (EN 14067-6, crosswind),
+  with ``Q0`` the static wheel load without aerodynamic loads;
+- bump stops: the share of the window each is engaged, and its largest
+  deflection (informative: no limit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from railsim.errors import InputError
+from railsim.model.output_channels import channels, element_channels, wheel_channels
+
+#: Derailment-quotient limit (EN 14363, curves).
+YQ_LIMIT = 0.8
+#: Wheel-unloading limit dQ/Q0 (EN 14067-6, crosswind).
+UNLOADING_LIMIT = 0.9
+#: Length of the sliding mean of EN 14363 [m].
+SLIDING_MEAN_M = 2.0
+
+
+def prudhomme_limit(axle_load: float) -> float:
+    """Prud'homme's limit of the track-shifting force, ``10 kN + P/3`` [N], for a static axle load ``P`` [N]."""
+    return 10e3 + axle_load / 3.0
+
+
+@dataclass
+class Criterion:
+    """One criterion: the largest value over the window, where, when, the limit and the verdict."""
+
+    name: str
+    value: float
+    unfiltered: float
+    channel: str
+    time: float
+    limit: float | None
+    unit: str
+
+    @property
+    def ok(self) -> bool | None:
+        """Whether the limit is met (None without a limit)."""
+        return None if self.limit is None else bool(self.value <= self.limit)
+
+    def as_dict(self) -> dict:
+        """Plain data for JSON."""
+        return {
+            "value": self.value,
+            "unfiltered": self.unfiltered,
+            "channel": self.channel,
+            "time_s": self.time,
+            "limit": self.limit,
+            "unit": self.unit,
+            "ok": self.ok,
+        }
+
+
+@dataclass
+class SafetyReport:
+    """The criteria of :func:`safety_quotients` and the bump stops' engagement."""
+
+    criteria: dict[str, Criterion]
+    bump_stops: dict[str, dict] = field(default_factory=dict)
+    window_s: float | None = None
+    sliding_mean_s: float = 0.0
+
+    def as_dict(self) -> dict:
+        """Plain data for JSON (SI units)."""
+        return {
+            "window_s": self.window_s,
+            "sliding_mean_s": self.sliding_mean_s,
+            "criteria": {k: c.as_dict() for k, c in self.criteria.items()},
+            "bump_stops": self.bump_stops,
+        }
+
+    def lines(self) -> list[str]:
+        """One line per criterion and per engaged bump stop, for people."""
+        out = []
+        for c in self.criteria.values():
+            scale, unit = (1e-3, "kN") if c.unit == "N" else (1.0, "")
+            verdict = "" if c.ok is None else ("ok" if c.ok else "EXCEEDED")
+            limit = "" if c.limit is None else f" (limit {scale * c.limit:.3g}{unit and ' ' + unit}) {verdict}"
+            out.append(
+                f"{c.name}: {scale * c.value:.3f}{unit and ' ' + unit} at {c.channel}, t = {c.time:.3f} s{limit}"
+            )
+        for name, b in self.bump_stops.items():
+            if b["engaged_share"] > 0:
+                out.append(
+                    f"bump stop {name}: engaged {100 * b['engaged_share']:.0f} % of the time, "
+                    f"largest deflection {1e3 * b['max_deflection_m']:.2f} mm"
+                )
+        return out
+
+
+def _sliding_mean(t: np.ndarray, y: np.ndarray, seconds: float) -> np.ndarray:
+    """Centred moving average over ``seconds`` of a uniformly sampled signal (unchanged when shorter than 2 rows)."""
+    if t.size < 3 or seconds <= 0:
+        return y
+    dt = float(np.median(np.diff(t)))
+    n = int(round(seconds / dt))
+    if n < 2:
+        return y
+    kernel = np.ones(n) / n
+    return np.convolve(y, kernel, mode="same")
+
+
+def _largest(name: str, t, table: dict[str, np.ndarray], seconds: float, limit, unit: str) -> Criterion:
+    best = None
+    for channel, y in table.items():
+        raw = np.abs(y)
+        mean = np.abs(_sliding_mean(t, y, seconds))
+        k = int(np.nanargmax(mean)) if np.isfinite(mean).any() else 0
+        cand = (float(mean[k]), float(np.nanmax(raw)) if np.isfinite(raw).any() else float("nan"), channel, float(t[k]))
+        if best is None or cand[0] > best[0]:
+            best = cand
+    assert best is not None
+    return Criterion(name, best[0], best[1], best[2], best[3], limit, unit)
+
+
+def safety_quotients(result, window: float | None = None, model=None) -> SafetyReport:
+    """Running-safety criteria of a vehicle run (see the module docstring).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of the vehicle; its output channels are computed when needed
+        (with ``model``, default the run's).
+    window : float, optional
+        Assess the final ``window`` seconds only [s] (default: the whole run).
+    model : VehicleModel, optional
+        The model for the output channels of a result that holds none.
+
+    Returns
+    -------
+    SafetyReport
+    """
+    if result.y is None:
+        result.compute_outputs(model)
+    sel = result.window(window)
+    t = result.t[sel]
+    names = result.output_names
+
+    def columns(table: dict) -> dict[str, np.ndarray]:
+        return {names[j]: result.y[sel, j] for j in table.values()}
+
+    quotients = wheel_channels(result, "derailment quotient")
+    loads = wheel_channels(result, "wheel load")
+    axles = {i["body"]: j for j, i in channels(result, "track-shifting force")}
+    if not quotients or set(loads) != set(quotients):
+        raise InputError("the result has no wheel channels (Y/Q): safety quotients need the vehicle's outputs")
+    p = result.params
+    missing = [k for k in ("g", "M_c", "M_f", "M_w") if k not in p]
+    if missing:
+        raise InputError(
+            f"the static wheel load needs the parameters g, M_c, M_f and M_w of a car body on two bogies; "
+            f"the run has no {', '.join(missing)}"
+        )
+    V = float(p.get("V", 0.0))
+    seconds = SLIDING_MEAN_M / V if V > 0 else 0.0
+    weight = float(p["g"]) * (float(p["M_c"]) + 2 * float(p["M_f"]) + 4 * float(p["M_w"]))
+    n_axles = max(len(axles), 1)
+    axle_load = weight / n_axles
+    wheel_load = axle_load / 2
+    unloading = {n: np.maximum((wheel_load - q) / wheel_load, 0.0) for n, q in columns(loads).items()}
+    criteria = {
+        "Y/Q": _largest("Y/Q", t, columns(quotients), seconds, YQ_LIMIT, "1"),
+        "sumY": _largest("sum Y", t, columns(axles), seconds, prudhomme_limit(axle_load), "N"),
+        "dQ/Q0": _largest("dQ/Q0", t, unloading, seconds, UNLOADING_LIMIT, "1"),
+    }
+    bumps = {}
+    deflections = element_channels(result, "element deflection")
+    for element, j in element_channels(result, "element engaged").items():
+        engaged = result.y[sel, j]
+        k = deflections.get(element)
+        deflection = result.y[sel, k] if k is not None else np.zeros_like(engaged)
+        bumps[element] = {
+            "engaged_share": float(np.mean(engaged > 0.5)) if engaged.size else 0.0,
+            "max_deflection_m": float(np.max(np.abs(deflection))) if deflection.size else 0.0,
+        }
+    return SafetyReport(criteria, bumps, window, seconds)

@@ -1,0 +1,418 @@
+"""The paper's vehicle as a compiled model with its runtime inputs.
+
+In: the compiled vehicle library (installed beside this module as
+``_paper_vehicle.model.so``, or compiled on demand from ``generated/`` when
+that was regenerated, or built from a user's spec), the spec's runtime
+values, parameter overrides, an aerodynamic mode and a contact table.
+Out: :class:`VehicleModel` — a :class:`modelgen.model.CompiledODE` whose
+parameters carry units and sources (Appendix B and the documented
+defaults) and whose runtime tables (dampers, bump stops, wheel–rail
+contact) are installed.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from modelgen.model import CompiledODE
+from railsim.contact.geometry import Track
+from railsim.contact.tables import ContactTable, conical_table
+from railsim.errors import InputError
+from railsim.model.output_channels import OUTPUT_FIELDS
+
+if TYPE_CHECKING:
+    from modelgen._runtime import Library
+    from modelgen.generated import SpecSource
+
+AERO_MODES = {"none": (0.0, 0.0), "steady": (1.0, 0.0), "unsteady": (1.0, 1.0)}
+REPO_GENERATED = Path(__file__).resolve().parents[2] / "generated"
+VEHICLE_NAME = "paper_vehicle"
+#: The shipped vehicle's library, compiled from ``generated/`` when the package is built (see setup.py).
+INSTALLED_LIBRARY = Path(__file__).resolve().parents[1] / "_paper_vehicle.model.so"
+
+
+class VehicleModel(CompiledODE):
+    """A compiled vehicle with units, sources and runtime tables.
+
+    Attributes
+    ----------
+    metadata : dict
+        Spec name, states, parameters (value, unit, description, source),
+        tables.
+    contact_table : ContactTable
+        The wheel–rail contact table in use.
+    aero : str
+        Aerodynamic mode: ``none``, ``steady`` or ``unsteady``.
+    """
+
+    def __init__(self, library: Library, values: Mapping) -> None:
+        self.metadata: dict = _with_runtime_values(library.metadata, values)
+        defaults = {p["name"]: p["value"] for p in self.metadata["parameters"]}
+        super().__init__(library, defaults)
+        self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
+        self._install_pwl()
+        self.contact_table: ContactTable | None = None
+        self.aero = "steady" if self.has_aero else "none"
+
+    # -- runtime inputs: each a new model value -------------------------------
+    def _install_contact(self, table: ContactTable) -> None:
+        """Install a contact table into this model's compiled object (every wheelset uses it); N_0 follows it."""
+        for t in self.metadata["tables"]:
+            if t["kind"] == "contact":
+                self.core.set_cubic_table(t["slot"], float(table.y[0]), table.dy, table.cubic_coefficients())
+        if "N_0" in self.params:
+            self._set_vector(self._overridden(self.p, {"N_0": table.normal_load}))
+        self.contact_table = table
+
+    def with_contact(self, table: ContactTable) -> VehicleModel:
+        """A new vehicle with another contact table (a new compiled object with its tables; this one unchanged);
+        N_0 follows the table's load."""
+        other = copy.copy(self)
+        other.core = self.library.new()
+        other._install_pwl()
+        other._install_contact(table)
+        return other
+
+    def _install_pwl(self) -> None:
+        for t in self.metadata["tables"]:
+            if t["kind"] == "pwl":
+                self.core.set_pwl_table(t["slot"], np.array(t["x"]), np.array(t["y"]))
+
+    @property
+    def has_aero(self) -> bool:
+        """Whether the spec has the aerodynamic switches ``k_steady`` and ``k_unsteady`` (the paper's vehicle)."""
+        return "k_steady" in self.params and "k_unsteady" in self.params
+
+    def with_aero(self, mode: str) -> VehicleModel:
+        """A new vehicle with the aerodynamic loads ``none``, ``steady`` or ``unsteady`` (this one unchanged).
+
+        A vehicle whose spec has no aerodynamic loads (no ``k_steady`` and
+        ``k_unsteady``) accepts ``none`` only.
+        """
+        if mode not in AERO_MODES:
+            raise InputError(f"unknown aerodynamic mode {mode!r} (use none, steady or unsteady)")
+        if not self.has_aero:
+            if mode != "none":
+                raise InputError(
+                    f"model {self.name!r} has no aerodynamic loads (no parameters k_steady, k_unsteady): use aero none"
+                )
+            other = copy.copy(self)
+        else:
+            k_steady, k_unsteady = AERO_MODES[mode]
+            other = self.with_params(k_steady=k_steady, k_unsteady=k_unsteady)
+        other.aero = mode
+        return other
+
+    def info(self) -> dict:
+        """States, parameters with units and sources, tables, output channels and the model hash."""
+        return {
+            "name": self.name,
+            "title": self.metadata.get("title", ""),
+            "spec": self.metadata.get("spec", ""),
+            "model_hash": self.fingerprint,
+            "n_states": self.n_states,
+            "states": self.state_names,
+            "parameters": [{**self.parameter_info[n], "value": self.params[n]} for n in self.param_names],
+            "tables": [{k: t[k] for k in ("name", "kind", "source", "description")} for t in self.metadata["tables"]],
+            "outputs": [{k: o.get(k, "") for k in OUTPUT_FIELDS} for o in self.output_info],
+            "contact": self.contact_table.description if self.contact_table else None,
+            "aero": self.aero,
+            "jacobian_nonzeros": int(self.jacobian_sparsity().nnz),
+        }
+
+
+def _generated_fingerprint(directory: Path, spec_path: Path | None = None) -> str | None:
+    """Fingerprint of the model in ``directory`` after checking it is not stale; None without ``directory``.
+
+    Parameters
+    ----------
+    directory : Path
+        The generated sources (``generated/`` of a checkout).
+    spec_path : Path, optional
+        The spec they must come from (default: modelgen's paper.toml).
+
+    Raises
+    ------
+    modelgen.build.StaleModelError
+        A generated file or the spec was edited after generation
+        (see :func:`modelgen.generated.check_generated`).
+    """
+    if not directory.is_dir():
+        return None
+    from modelgen.generated import DEFAULT_SPEC, check_generated
+
+    return check_generated(directory, DEFAULT_SPEC if spec_path is None else spec_path)
+
+
+def vehicle_library(spec: str | Path | SpecSource | None = None, verbose: bool = False) -> Library:
+    """The compiled vehicle library, never stale.
+
+    Without ``spec``: the installed library (:data:`INSTALLED_LIBRARY`) when
+    it matches ``generated/`` (or when there is no ``generated/``, as in an
+    installed wheel); otherwise ``generated/`` is compiled into the cache.  A
+    ``generated/`` whose files or spec (paper.toml) changed after generation
+    raises :class:`modelgen.build.StaleModelError` ("run `make generate`")
+    instead of loading stale code.  With ``spec`` (a TOML path, or a spec
+    already read, :class:`modelgen.generated.SpecSource`): the spec is
+    derived and compiled into the cache, unless its structure is the shipped
+    vehicle's (only numbers edited: parameter values, characteristics,
+    descriptions), which loads the shipped library.
+    """
+    if spec is not None:
+        from modelgen.generated import SpecSource, compile_spec, structure_key
+
+        source = SpecSource.read(spec)
+        if structure_key(source) == structure_key(_default_spec()):
+            return vehicle_library(verbose=verbose)  # the shipped structure with other numbers: no compile
+        return compile_spec(source, verbose=verbose)
+    wanted = _generated_fingerprint(REPO_GENERATED)
+    installed = _installed_library()
+    if installed is not None and (wanted is None or installed.metadata["fingerprint"] == wanted):
+        return installed
+    if wanted is None:
+        raise ImportError("the compiled vehicle is not installed and generated/ is missing: run `make build`")
+    from modelgen.generated import compile_generated
+
+    return compile_generated(REPO_GENERATED, VEHICLE_NAME, verbose=verbose, spec_path=_default_spec())
+
+
+_INSTALLED: dict[Path, Library] = {}
+
+
+def _installed_library() -> Library | None:
+    """The library built with the package (loaded once), or None when there is none or it does not load."""
+    if INSTALLED_LIBRARY in _INSTALLED:
+        return _INSTALLED[INSTALLED_LIBRARY]
+    if not INSTALLED_LIBRARY.is_file():
+        return None
+    from modelgen.build import load_library
+
+    try:
+        library = load_library(INSTALLED_LIBRARY)
+    except OSError:
+        return None  # damaged or of another ABI: generated/ is compiled into the cache instead
+    _INSTALLED[INSTALLED_LIBRARY] = library
+    return library
+
+
+def _default_spec() -> Path:
+    """The shipped vehicle's spec (modelgen's ``vehicles/paper.toml``)."""
+    from modelgen.generated import DEFAULT_SPEC
+
+    return DEFAULT_SPEC
+
+
+def _with_runtime_values(compiled: dict, values: Mapping) -> dict:
+    """The metadata of a vehicle: its library's (structure) with the spec's runtime inputs, checked.
+
+    ``values`` are :func:`modelgen.generated.runtime_values` of the spec being
+    loaded: the library holds no numbers (specs differing only in them share
+    it), so parameter values, units, descriptions and the piecewise-linear
+    characteristics always come from the spec.
+    """
+    from railsim.errors import InputError
+    from railsim.model.parameters import check_parameter
+
+    meta = json.loads(json.dumps(compiled))  # a deep copy: the library's metadata is shared
+    spec = values.get("spec") or "spec"
+    given = {p["name"]: p for p in values["parameters"]}
+    if sorted(given) != sorted(meta["parameters"]):
+        raise InputError(f"{spec}: its parameters do not match the compiled model's (rebuild with modelgen build)")
+    parameters = []
+    for name in meta["parameters"]:
+        v = given[name]
+        value = v["value"]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{spec}: parameter {name!r}, field 'value': must be a finite number, got {value!r}")
+        check_parameter(name, float(value), "" if v["signed"] else v["unit"], where=f"{spec}: parameter")
+        parameters.append(
+            {"name": name, "value": float(value), **{k: v[k] for k in ("unit", "description", "source")}}
+        )
+    meta["parameters"] = parameters
+    for t in meta["tables"]:
+        t.update(x=[], y=[], x_unit="", y_unit="", description="", source="")
+        if t["kind"] == "pwl":
+            if t["name"] not in values["tables"]:
+                raise InputError(f"{spec}: table {t['name']!r} is missing (rebuild with modelgen build)")
+            t.update(values["tables"][t["name"]])
+    meta.update(spec=spec, title=values.get("title", ""), description=values.get("description", ""))
+    return meta
+
+
+def load_vehicle(
+    aero: str = "steady",
+    *,
+    contact: ContactTable | str | None = None,
+    spec: str | Path | None = None,
+    params: Mapping[str, float] | None = None,
+    track: Track | None = None,
+    **overrides: float,
+) -> VehicleModel:
+    """The paper's vehicle with default parameters (Appendix B and documented defaults).
+
+    Parameters
+    ----------
+    aero : {"none", "steady", "unsteady"}
+        Aerodynamic loads (Eq. 4, Table 2).
+    contact : ContactTable or str, optional
+        Wheel–rail contact table, or a profile-pair name ``WHEEL/RAIL``;
+        ``conical:<lambda>`` selects conical wheels of conicity lambda.
+        Default: S1002 wheels on 60E1 rails inclined 1:40 (the paper's
+        LMA/CHN60 profiles are not public).
+    spec : path, optional
+        A user's topology spec to build instead of the shipped vehicle.
+    params : mapping, optional
+        Parameter overrides (SI units), applied before ``overrides``.
+    track : railsim.contact.geometry.Track, optional
+        Gauge, rail inclination and flange-back spacing of a profile pair
+        (default: 1435 mm, 1:40, 1360 mm).
+    **overrides : float
+        Parameter overrides by name, e.g. ``V=150.0``.
+
+    Returns
+    -------
+    VehicleModel
+    """
+    from modelgen.generated import SpecSource, runtime_values
+
+    if spec is None:
+        model = VehicleModel(vehicle_library(), runtime_values(_default_spec()))
+    else:
+        source = SpecSource.read(spec)  # read once: the structure key and the runtime values come from it
+        model = VehicleModel(vehicle_library(source), runtime_values(source))
+    model = model.with_aero(aero).with_params({**dict(params or {}), **overrides})
+    model._install_contact(resolve_contact(contact, model, track))  # the new model's own, still being made
+    return model
+
+
+def resolve_contact(
+    contact: ContactTable | str | tuple[str, str] | None, model: CompiledODE, track: Track | None = None
+) -> ContactTable:
+    """A contact table from a table, a pair name, a (wheel, rail) pair, or the default pair.
+
+    Names (see :func:`_split_pair`): ``WHEEL::RAIL`` or ``WHEEL,RAIL``
+    (unambiguous, for any file paths), or ``WHEEL/RAIL`` with profile names
+    or files understood by :func:`railsim.contact.profiles.load_profile`
+    (default ``S1002/60E1``, rails inclined 1:40), e.g.
+    ``flanged-cone:0.05/60E1`` or ``/data/w.prw//data/r.prr``; a wheel alone
+    (``flanged-cone:0.05``, ``S1002`` or a wheel file) runs on the default
+    rail, 60E1 at 1:40.  A tuple ``(wheel, rail)`` (the command line's
+    ``--wheel``/``--rail``) needs no splitting.  These go through
+    :func:`railsim.contact.pair.profile_pair` (the contact-geometry solver),
+    whose table description names the pair, e.g. ``flanged-cone:0.05/60E1 1:40``;
+    a rail file that is already inclined in its own coordinates is not
+    inclined again (see :func:`railsim.contact.pair.profile_pair`).
+    ``conical:<lambda>`` (case-insensitive) is the analytic conical case
+    (:func:`railsim.contact.tables.conical_table`).  The nominal radius,
+    reference load and elastic constants are the model's parameters ``r_0``,
+    ``N_0``, ``E_mod`` and ``nu``.
+    """
+    if isinstance(contact, ContactTable):
+        return contact
+    p = model.params
+    if isinstance(contact, str) and contact.strip().lower().startswith("conical:"):
+        try:
+            lam = float(contact.split(":", 1)[1])
+        except ValueError:
+            raise InputError(f"contact {contact!r}: expected conical:<conicity>, e.g. conical:0.05") from None
+        return conical_table(
+            lam, r0=p["r_0"], a0=p["a_0"], normal_load=p["N_0"], young_modulus=p["E_mod"], poisson=p["nu"]
+        )
+    from railsim.contact.pair import DEFAULT_PAIR, profile_pair
+
+    if contact is None:
+        wheel, rail = DEFAULT_PAIR
+    elif isinstance(contact, tuple):
+        if len(contact) != 2 or not all(isinstance(c, str) and c.strip() for c in contact):
+            raise InputError(f"contact {contact!r}: expected a (wheel, rail) pair of profile names or files")
+        wheel, rail = (c.strip() for c in contact)
+    else:
+        wheel, rail = _split_pair(contact)
+    t = Track() if track is None else track
+    return profile_pair(
+        wheel,
+        rail,
+        inclination=t.inclination,
+        gauge=t.gauge,
+        flange_back_spacing=t.flange_back_spacing,
+        nominal_radius=p["r_0"],
+        normal_load=p["N_0"],
+        young_modulus=p["E_mod"],
+        poisson=p["nu"],
+    ).table
+
+
+#: Separators of a profile pair that never occur in a profile name, tried before ``/``.
+PAIR_SEPARATORS = ("::", ",")
+
+
+def _is_wheel(text: str) -> bool:
+    """Whether ``text`` names a built-in wheel profile (value not checked) or an existing file."""
+    low = text.strip().lower()
+    if low == "s1002" or low.startswith(("conical:", "flanged-cone:")):
+        return True
+    try:
+        return Path(text.strip()).expanduser().is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def _looks_like_file(text: str) -> bool:
+    """Whether ``text`` ends in a profile-file suffix (``.prw``, ``.prr``, ``.txt``, ...), existing or not."""
+    from railsim.contact.profiles import _PROFILE_SUFFIXES
+
+    return Path(text.strip()).suffix.lower() in _PROFILE_SUFFIXES
+
+
+def _split_pair(name: str) -> tuple[str, str]:
+    """Split a profile-pair name into (wheel, rail).
+
+    Rules, in order:
+
+    1. ``WHEEL::RAIL`` or ``WHEEL,RAIL``: split at the (first) ``::``, else
+       at the (first) comma; either side may be any path, e.g.
+       ``/data/w.prw::/data/r.prr``.
+    2. ``WHEEL/RAIL``: split at the first ``/`` whose left part is a
+       built-in wheel name or an existing file
+       (``/data/w.prw//data/r.prr`` -> ``("/data/w.prw", "/data/r.prr")``
+       when ``/data/w.prw`` exists); failing that, at the first ``/`` whose
+       left part ends in a profile-file suffix (``.prw``, ``.prr``,
+       ``.txt``, ``.dat``, ``.csv``, ...), so that a missing file is
+       reported by name rather than as a bad pair.
+    3. A name without a separator, or a wheel file alone, is a wheel on the
+       default rail (60E1).
+
+    Its validity is checked by :func:`railsim.contact.profiles.load_profile`.
+    """
+    from railsim.contact.pair import DEFAULT_PAIR
+
+    text = name.strip()
+    if not text:
+        raise InputError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
+    for sep in PAIR_SEPARATORS:
+        if sep in text:
+            wheel, _, rail = text.partition(sep)
+            if not wheel.strip() or not rail.strip():
+                raise InputError(f"contact {name!r}: expected WHEEL{sep}RAIL with a wheel and a rail on either side")
+            return wheel.strip(), rail.strip()
+    if "/" not in text:
+        return text, DEFAULT_PAIR[1]
+    cuts = [i for i, ch in enumerate(text) if ch == "/" and 0 < i < len(text) - 1]
+    for i in cuts:
+        if _is_wheel(text[:i]):
+            return text[:i], text[i + 1 :]
+    if _is_wheel(text):  # a wheel file alone
+        return text, DEFAULT_PAIR[1]
+    for i in cuts:
+        if _looks_like_file(text[:i]):
+            return text[:i], text[i + 1 :]
+    raise InputError(
+        f"contact {name!r}: expected WHEEL/RAIL (e.g. S1002/60E1 or flanged-cone:0.05/60E1) with a known wheel name"
+        " or an existing wheel file before a '/'; for file paths write WHEEL::RAIL or use --wheel FILE --rail FILE"
+    )
