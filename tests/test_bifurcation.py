@@ -21,6 +21,8 @@ import modelgen
 from railsim.analysis import continue_periodic_orbits
 from tests.cli_helpers import run_main
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 SINGLE = "modelgen/vehicles/single_wheelset.toml"
 
 

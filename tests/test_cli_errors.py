@@ -185,6 +185,7 @@ def _start_and_wait_for_progress(args: list[str], marker: bytes = b" s/s)") -> s
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.slow
 def test_an_interrupted_run_keeps_its_partial_result(tmp_path, sig):
     good = tmp_path / "run.nc"
     # the progress line is written after the first chunk of the run: there is a partial result to keep
@@ -213,6 +214,7 @@ def test_an_interrupted_run_keeps_its_partial_result(tmp_path, sig):
         (["critical-speed", "--aero", "none", "--step-kmh", "5"], b"path "),
     ],
 )
+@pytest.mark.slow
 def test_an_interrupted_analysis_ends_at_once(args, marker):
     p = _start_and_wait_for_progress(args, marker)
     p.send_signal(signal.SIGINT)
@@ -283,6 +285,7 @@ def hostile_argv(draw) -> list[str]:
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(argv=hostile_argv())
+@pytest.mark.slow
 def test_hostile_argument_vectors_fail_in_one_line_and_leave_nothing(argv, capsys, tmp_path_factory, monkeypatch):
     work = tmp_path_factory.mktemp("hostile")
     monkeypatch.chdir(work)

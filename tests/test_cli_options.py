@@ -263,6 +263,7 @@ def contact_json(capsys, *argv: str) -> dict:
     return {"rc": rc, "err": err, **(json.loads(out) if rc == 0 else {})}
 
 
+@pytest.mark.slow
 def test_a_canted_rail_file_is_not_canted_again(reference_dir, tmp_path, capsys):
     canted = tmp_path / "60e1_canted.txt"
     _rotated_rail_file(canted, 1 / 40)
@@ -290,6 +291,7 @@ def test_a_canted_rail_file_is_not_canted_again(reference_dir, tmp_path, capsys)
     assert bench["rc"] == 0 and bench["equivalent_conicity"]["1"] == pytest.approx(0.37, abs=0.01)
 
 
+@pytest.mark.slow
 def test_wheel_and_rail_files_on_a_vehicle_command(reference_dir, capsys):
     rc, out, err = run_main(
         capsys, "info", "--aero", "none", "--wheel", str(WHEEL_FILE), "--rail", str(RAIL_FILE), "--json"

@@ -55,6 +55,7 @@ def test_a_solved_pair_is_read_back_from_disk_without_solving_again(cache, monke
     _same_table(first, second)
 
 
+@pytest.mark.slow
 def test_a_fresh_process_reads_the_stored_pair(cache):
     first = profile_pair("S1002", "60E1", **SMALL)
     code = (

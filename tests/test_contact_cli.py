@@ -18,6 +18,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([RAILSIM, "contact", *args], capture_output=True, text=True, cwd=REPO, env=os.environ)
 
 
+@pytest.mark.slow
 def test_json_has_the_documented_fields_and_conicity_by_amplitude(tmp_path):
     plot = tmp_path / "fig7.png"
     r = run("--wheel", "S1002", "--rail", "60E1", "--cant", "1/40", "--points", "401", "--json", "--plot", str(plot))
@@ -42,6 +43,7 @@ def test_conical_wheel_by_name():
     assert 0.1 < conicity < 0.11  # λ plus the roll coupling of the rigid wheelset (see contact geometry)
 
 
+@pytest.mark.slow
 def test_profile_files_from_the_benchmark(reference_dir):
     prof = reference_dir / "profiles"
     r = run(

@@ -18,6 +18,8 @@ import railsim
 from railsim.stability import critical
 from railsim.stability.hunting import EnsembleSettings
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 CASES = {
     "step 25": (25.0, EnsembleSettings()),
     "step 50": (50.0, EnsembleSettings()),

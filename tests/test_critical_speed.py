@@ -21,6 +21,8 @@ from railsim.jsonout import strict
 from railsim.stability import critical
 from railsim.stability.equilibrium import equilibrium, initial_state
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 V_START = 550 / 3.6
 
 

@@ -36,6 +36,7 @@ def fresh_builds(tmp_path_factory) -> list[Path]:
     return outs
 
 
+@pytest.mark.slow
 def test_build_is_deterministic_across_processes_and_matches_generated(fresh_builds):
     names = sorted(p.name for p in fresh_builds[0].iterdir())
     assert names == sorted(p.name for p in fresh_builds[1].iterdir()) == sorted(p.name for p in DEFAULT_OUT.iterdir())
@@ -45,6 +46,7 @@ def test_build_is_deterministic_across_processes_and_matches_generated(fresh_bui
         assert a == (DEFAULT_OUT / name).read_bytes(), f"generated/{name} differs from a fresh build"
 
 
+@pytest.mark.slow
 def test_modelgen_check_cli_detects_a_stale_file(fresh_builds, tmp_path):
     out = tmp_path / "gen"
     shutil.copytree(fresh_builds[0], out)
@@ -57,6 +59,7 @@ def test_modelgen_check_cli_detects_a_stale_file(fresh_builds, tmp_path):
     assert stale_files(out_dir=out) == ["paper_vehicle.md"]  # found by the file hashes, without a derivation
 
 
+@pytest.mark.slow
 def test_modelgen_show_prints_the_frame_equations():
     r = run(str(BIN / "modelgen"), "show", "f1")
     assert r.returncode == 0, r.stderr

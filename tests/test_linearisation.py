@@ -92,6 +92,7 @@ def test_smoothed_linearisation_leaves_the_vehicle_and_keeps_its_load(steady):
     assert 3.6 * crit.speed > 380  # off the jump: far above the raw 321.5 km/h
 
 
+@pytest.mark.slow
 def test_stability_command_warns_and_offers_the_smoothed_linearisation(capsys, steady):
     rc, out, err = run_main(capsys, "stability", "--aero", "steady", "--json")
     assert rc == 0, err

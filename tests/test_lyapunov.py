@@ -20,6 +20,8 @@ from railsim.analysis import find_periodic_orbit
 from railsim.analysis.lyapunov import lyapunov_spectrum, trace_mean
 from railsim.stability.equilibrium import initial_state
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 LORENZ = ["sigma*(y - x)", "x*(rho - z) - y", "x*y - beta*z"]
 
 

@@ -24,6 +24,7 @@ def _simulate(capsys, speed_kmh: float, *extra: str, t_end: float = 3.0, window:
     return json.loads(out)
 
 
+@pytest.mark.slow
 def test_the_single_wheelset_hunts_at_its_linear_frequency(capsys, tmp_path):
     """Linear analysis of the same spec: critical speed 569.3 km/h at 12.06 Hz.  Above it the 3 mm
     disturbance grows into flange-limited hunting (measured 3.59 mm at 12.33 Hz, 2 % above the
@@ -52,6 +53,7 @@ def test_the_human_output_names_the_wheelset_and_skips_the_safety_criteria(capsy
     assert "running safety: not assessed (the static wheel load needs the parameters" in out
 
 
+@pytest.mark.slow
 def test_the_single_wheelset_hunts_below_its_linear_critical_speed(capsys):
     """Its S1002/60E1 contact (conicity 0.37 at 1 mm, the two-point contact of new profiles) gives a
     subcritical wheelset cycle: path following from the cycle found at 550 km/h folds at 230.3 km/h

@@ -177,6 +177,7 @@ def test_safety_report_at_550_kmh():
     assert any("bump stop F_yzd2: engaged" in line for line in rep.lines())
 
 
+@pytest.mark.slow
 def test_results_store_each_state_once_with_units_and_outputs(tmp_path):
     model = railsim.load_vehicle(aero="steady", V=300 / 3.6)
     r = simulate(model, t_end=0.5, x0=initial_state(model), output_dt=1e-3)

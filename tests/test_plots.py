@@ -119,6 +119,7 @@ def test_every_vehicle_state_has_a_unit_and_others_none(vehicle_units):
     assert display_unit("N") == (1.0, "N")  # other units are drawn as they are
 
 
+@pytest.mark.slow
 def test_section_axes_carry_the_unit_of_each_state_and_scale_its_values(tmp_path, vehicle_units):
     names = ["y_w1", "psi_w1", "dy_w1", "dpsi_w1", "y_hxL1"]
     pts = np.array([[1e-3, 2e-3, 0.1, 0.2, 5e-4], [2e-3, 1e-3, 0.2, 0.1, 6e-4]])
@@ -265,6 +266,7 @@ def unsteady_run(tmp_path_factory):
     )
 
 
+@pytest.mark.slow
 def test_simulation_figures_are_valid_pngs(unsteady_run):
     names = sorted(p.rsplit("/", 1)[-1] for p in unsteady_run.paths)
     assert names == sorted(
@@ -304,6 +306,7 @@ def test_short_stroboscopic_map_is_flagged_once(unsteady_run):
         assert "fewer than 50 points" in unsteady_run.figures[str(unsteady_run.dir / name)]["suptitle"]
 
 
+@pytest.mark.slow
 def test_enough_stroboscopic_points_give_no_warning(unsteady_run, capsys):
     warn_short_map(MIN_MAP_POINTS)
     assert capsys.readouterr().err == "" and short_note(MIN_MAP_POINTS) == ""
@@ -321,6 +324,7 @@ def test_enough_stroboscopic_points_give_no_warning(unsteady_run, capsys):
     assert "61 points" in strobe["suptitle"] and "fewer" not in strobe["suptitle"]
 
 
+@pytest.mark.slow
 def test_simulate_command_writes_the_figures(tmp_path, capsys):
     from railsim.cli.main import main
 
@@ -348,6 +352,7 @@ def stability():
     return sweep, critical_mode(model, v, 0.1 / 3.6)
 
 
+@pytest.mark.slow
 def test_stability_figure_zooms_the_root_locus_on_the_modes_that_matter(stability, tmp_path):
     sweep, crit = stability
     with spy_figures() as seen:
@@ -400,6 +405,7 @@ def test_critical_mode_shape_is_one_eigenvector_in_mm_and_mrad(stability):
         assert abs(shape[n]) == pytest.approx(abs(v[p.states.index(n)] / v[p.states.index(top)]), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_stability_figure_stays_backward_compatible(stability, tmp_path):
     sweep, _ = stability
     with spy_figures() as seen:

@@ -204,6 +204,7 @@ _COUNTER = iter(range(10**9))
     mutations=st.lists(MUTATIONS, min_size=1, max_size=3),
     as_other_kind=st.booleans(),
 )
+@pytest.mark.slow
 def test_mutated_reference_files_pair_or_fail_in_one_line(workdir, base, mutations, as_other_kind):
     content: list[str] | bytes = base_lines(base)
     for m in mutations:

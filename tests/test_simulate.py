@@ -91,6 +91,7 @@ def test_one_model_serves_several_threads_at_once():
         assert np.array_equal(together[k], alone[k]), speeds[k]
 
 
+@pytest.mark.slow
 def test_netcdf_round_trip(tmp_path):
     model = railsim.load_vehicle(aero="steady", V=300 / 3.6)
     r = simulate(model, t_end=0.2, x0=initial_state(model), output_dt=1e-3)
@@ -161,6 +162,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([RAILSIM, "simulate", *args], capture_output=True, text=True, cwd=REPO, env=os.environ)
 
 
+@pytest.mark.slow
 def test_cli_json_and_netcdf(tmp_path):
     out = tmp_path / "run.nc"
     r = run_cli("--speed", "300", "--aero", "unsteady", "--t-end", "4", "--out", str(out), "--json")

@@ -326,12 +326,14 @@ def test_round_tripped_paper_spec_loads_as_the_original(work):
 
 @settings(max_examples=60, **SETTINGS)
 @given(data=mutants(PAPER_DATA, PAPER_PATHS, PAPER_STRINGS))
+@pytest.mark.slow
 def test_mutated_paper_spec_loads_or_fails_in_one_line(work, data):
     _load_or_refuse(_write(work, data, "paper.toml"), derived=False)
 
 
 @settings(max_examples=100, **SETTINGS)
 @given(data=mutants(SMALL_DATA, SMALL_PATHS, SMALL_STRINGS))
+@pytest.mark.slow
 def test_mutated_small_spec_loads_and_derives_or_fails_in_one_line(work, data):
     _load_or_refuse(_write(work, data, "single_wheelset.toml"), derived=True)
 

@@ -134,6 +134,7 @@ def test_vehicle_mode_crosses_at_the_reported_critical_speed(vehicle_critical):
     assert "y_w1" in crit.mode
 
 
+@pytest.mark.slow
 def test_stability_cli_json():
     r = subprocess.run(
         [RAILSIM, "stability", "--aero", "none", "--speeds", "800:1400:100", "--json"],
@@ -171,6 +172,7 @@ def test_steady_crosswind_shifts_the_equilibrium_and_lowers_the_critical_speed(v
     assert crit.frequency_hz == pytest.approx(23.1, abs=0.2) and "psi_w4" in crit.mode
 
 
+@pytest.mark.slow
 def test_parameter_changes_move_the_critical_speed_without_recompiling(vehicle_critical):
     model, base = vehicle_critical
     fingerprint = model.fingerprint

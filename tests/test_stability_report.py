@@ -61,6 +61,7 @@ def test_centred_critical_speed_is_the_readmes(centred_report):
     assert r.max_real == pytest.approx(real.max())
 
 
+@pytest.mark.slow
 def test_steady_crosswind_warns_on_wheelset_4_and_reports_the_smoothed_speed(steady_report):
     r = steady_report
     # the README's 321.5 km/h: wheelset 4 pushed onto the two-point-contact jump at 0.205 mm
@@ -99,6 +100,7 @@ def test_a_sweep_without_a_crossing_extends_itself(centred):
     assert r.searched == (pytest.approx(100 / 3.6), r.critical.speed)  # searched up to the speed found
 
 
+@pytest.mark.slow
 def test_stable_up_to_the_contact_models_range_is_a_note_not_an_edge_value():
     model = railsim.load_vehicle(aero="none", contact="flanged-cone:0.05")
     r = stability_report(model, np.arange(100.0, 800.0 + 1, 100.0) / 3.6)
@@ -151,6 +153,7 @@ def test_bad_half_width_is_refused(centred, half):
         stability_report(centred, np.array([100.0, 200.0]) / 3.6, smooth_half_width=half)
 
 
+@pytest.mark.slow
 def test_as_dict_is_the_commands_json(capsys, steady_report):
     d = steady_report.as_dict()
     assert list(d) == [

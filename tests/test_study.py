@@ -20,6 +20,8 @@ from railsim.studies.runner import run_study
 from railsim.studies.spec import PAPER_L25, StudyError, load_study, parse_study
 from railsim.studies.store import StudyStore
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 STUDY = """
 [study]
 design = "full"

@@ -303,6 +303,7 @@ def test_invalid_records():
         analyse(bad, FACTORS)
 
 
+@pytest.mark.slow
 def test_plots(study_failed, tmp_path):
     from railsim.studies.plots import plot_box_plots, plot_level_means
 

@@ -33,6 +33,8 @@ from railsim.analysis import (
 )
 from railsim.plots.figures import plot_lyapunov_convergence
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 LORENZ = np.array([0.9056, 0.0, -14.572])
 DT_LORENZ = 0.01
 

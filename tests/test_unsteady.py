@@ -22,6 +22,8 @@ import railsim
 from railsim.cli.main import main
 from railsim.stability.unsteady import forcing_period, response_at
 
+pytestmark = pytest.mark.slow  # a full critical-speed, bifurcation or study run per module
+
 
 @pytest.fixture(scope="module")
 def critical():

@@ -300,6 +300,7 @@ def test_each_suspension_stiffness_adds_restoring_stiffness(vehicle, name):
     assert np.any(change < -tol), f"{name} changes no diagonal stiffness term"
 
 
+@pytest.mark.slow
 def test_generated_c_matches_the_symbolic_system_evaluated_in_python():
     """The C text (CSE, powers as products, scheduling, table look-ups) computes what SymPy derived."""
     from modelgen.derive import derive

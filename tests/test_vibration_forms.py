@@ -195,6 +195,7 @@ def forms(runs):
     return steady_unsteady_forms(runs["steady"], runs["unsteady"], f_a=runs["f_a"], window=WINDOW)
 
 
+@pytest.mark.slow
 def test_self_excited_frequency_is_the_steady_hunting_frequency(forms):
     # the paper: f_s ≈ 2.33 Hz, f_u ≈ 2.29 Hz (1.75 % apart); this model (S1002/60E1) hunts at about 20.8 Hz
     assert forms.f_s == pytest.approx(20.8, abs=0.3)
@@ -243,6 +244,7 @@ def test_vibration_form_keys_are_the_paper_numbering(runs):
     assert dofs[11:] == ("phi_f1", "phi_f2", "psi_f1", "psi_f2", "phi_c", "psi_c")
 
 
+@pytest.mark.slow
 def test_plots_write_pngs(runs, forms, tmp_path):
     from railsim.plots.figures import plot_body_sections, plot_normalised_forms, plot_vibration_forms
 
