@@ -298,6 +298,7 @@ cdef class CompiledModel:
     cdef rt_cubic_table *_cubic
     cdef rt_pwl_table *_pwl
     cdef object _keep
+    cdef bint _tables_ready
 
     def __cinit__(self, Library library not None):
         self.library = library
@@ -399,12 +400,15 @@ cdef class CompiledModel:
 
     cdef int _check_tables(self) except -1:
         cdef int k
+        if self._tables_ready:  # every table installed (tables are set, never unset)
+            return 0
         for k in range(self.n_cubic):
             if self._cubic[k].n_nodes == 0:
                 raise RuntimeError(f"cubic table {k} has not been set")
         for k in range(self.n_pwl):
             if self._pwl[k].n == 0:
                 raise RuntimeError(f"piecewise-linear table {k} has not been set")
+        self._tables_ready = True
         return 0
 
     def check_tables(self):
@@ -419,7 +423,11 @@ cdef class CompiledModel:
         if p is None:
             raise TypeError(f"pass the parameter vector p ({self.n_params} numbers, e.g. model.p): "
                             "the compiled object holds no parameter values")
-        v = np.ascontiguousarray(p, dtype=np.float64).ravel()
+        cdef const double[::1] v
+        try:
+            v = p  # the common case (model.p, a float64 vector): no copy, no conversion
+        except (TypeError, ValueError, BufferError):
+            v = np.ascontiguousarray(p, dtype=np.float64).ravel()
         if v.shape[0] != self.n_params:
             raise ValueError(f"p must have {self.n_params} entries, got {v.shape[0]}")
         return v
