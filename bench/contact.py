@@ -26,7 +26,7 @@ def bench_contact(settings: Settings, rows: list[Row]) -> None:
     from modelgen.runtime_functions import table_channel
     from modelgen.system import ExplicitSystem
     from railsim.contact.geometry import contact_geometry, geometry_table
-    from railsim.contact.profiles import rail_60e1, s1002
+    from railsim.contact.standard_profiles import rail_60e1, s1002
     from railsim.contact.tables import conical_table
 
     log("contact tables: S1002/60E1 1:40 over 2001 lateral positions")

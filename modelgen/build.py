@@ -382,7 +382,7 @@ def _entry_problem(entry: Path, key: str) -> str | None:
     try:
         lines = (entry / MANIFEST).read_text().splitlines()
     except FileNotFoundError:
-        return f"no {MANIFEST}: an interrupted build or one by an older modelgen"
+        return f"no {MANIFEST}: an interrupted build"
     except (OSError, UnicodeDecodeError) as exc:
         return f"unreadable {MANIFEST}: {_one_line(exc)}"
     recorded_key = digest = None

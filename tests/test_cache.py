@@ -200,7 +200,7 @@ def test_missing_library_with_its_directory_kept_is_rebuilt(cache, fake_compile,
 
 def test_old_entry_without_manifest_is_rebuilt(cache, fake_compile, capsys):
     entry = entry_of(cache)
-    (entry / MANIFEST).rename(entry / "KEY")  # as written by an older modelgen
+    (entry / MANIFEST).rename(entry / "KEY")  # an entry without its manifest
     assert load_in_process() == -2.0
     assert "no MANIFEST" in NOTICE.findall(capsys.readouterr().err)[0][1]
     assert not (entry / "KEY").exists()

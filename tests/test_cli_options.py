@@ -19,7 +19,7 @@ from cli_helpers import run_main
 from conftest import REFERENCE
 
 from railsim.cli.main import _parser, main, parse_param_sources
-from railsim.errors import EXIT_INPUT, EXIT_USAGE, UsageError
+from railsim.errors import EXIT_INPUT, EXIT_USAGE, InputError, UsageError
 
 VEHICLE_COMMANDS = [
     ["info"],
@@ -196,7 +196,7 @@ def test_a_missing_or_bad_spec_is_one_line_exit_3(capsys, tmp_path, command):
 
 
 def test_pair_names_split_at_explicit_separators_and_around_absolute_paths(tmp_path):
-    from railsim.model.vehicle import _split_pair
+    from railsim.contact.names import split_pair as _split_pair
 
     w, r = tmp_path / "w.prw", tmp_path / "r.prr"
     w.write_text("x")
@@ -226,14 +226,17 @@ def test_missing_absolute_profile_files_are_named(capsys):
 
 def _rotated_rail_file(path, inclination: float, header: str = "", rail=None) -> None:
     """A two-column y z (mm, z up) rail file: ``rail`` (default the generated 60E1) inclined by ``inclination``."""
-    from railsim.contact.profiles import cant, rail_60e1
+    from railsim.contact.profile import cant
+    from railsim.contact.standard_profiles import rail_60e1
 
     u, h = cant(rail or rail_60e1(), inclination, origin="top")
     path.write_text(header + "".join(f"{1e3 * a:.6f} {1e3 * b:.6f}\n" for a, b in zip(u, h, strict=True)))
 
 
 def test_own_inclination_is_measured_from_the_head(reference_dir, tmp_path):
-    from railsim.contact.profiles import RailProfile, cant, head_inclination, load_profile, rail_60e1
+    from railsim.contact.profile import RailProfile, cant, head_inclination
+    from railsim.contact.profile_io import load_profile
+    from railsim.contact.standard_profiles import rail_60e1
 
     rail = rail_60e1()
     assert head_inclination(rail) == pytest.approx(0.0, abs=1e-9)
@@ -372,3 +375,36 @@ def test_study_case_records_km_h_from_the_si_api(tmp_path):
     assert 3.6 * speed == pytest.approx(record["response"], rel=1e-9)
     nominal, _ = response(railsim.load_vehicle(aero="none"), "linear_critical_speed", {})
     assert nominal == pytest.approx(1143.5 / 3.6, abs=0.1) and np.isfinite(nominal)  # m/s
+
+
+def test_one_contact_name_parser_a_cone_alone_is_analytic_with_a_rail_a_profile():
+    from railsim.contact.names import DEFAULT_RAIL, parse_contact
+    from railsim.contact.pair import DEFAULT_PAIR
+
+    assert DEFAULT_RAIL == DEFAULT_PAIR[1]
+    cone = parse_contact("conical:0.05")
+    assert cone.analytic and cone.conicity == 0.05 and cone.wheel is None
+    on_rail = parse_contact("conical:0.05/60E1")  # failed before: 'conical:' meant the analytic table only
+    assert not on_rail.analytic and (on_rail.wheel, on_rail.rail) == ("conical:0.05", "60E1")
+    flanged = parse_contact("flanged-cone:0.05/60E1")
+    assert (flanged.wheel, flanged.rail) == ("flanged-cone:0.05", "60E1")
+    assert (parse_contact("S1002").wheel, parse_contact("S1002").rail) == ("S1002", "60E1")
+    for bad, message in (("conical:abc", "expected conical:<conicity>"), ("conical:-1", "positive"), ("", "expected")):
+        with pytest.raises(InputError, match=message):
+            parse_contact(bad)
+
+
+def test_a_conical_profile_on_a_rail_is_solved_and_agrees_with_the_cone_on_the_tread():
+    """conical:0.05/60E1 is the conical wheel profile on 60E1 at 1:40, solved: on the tread its rolling-radius
+    difference grows as a cone's, 2 lambda_e y with lambda_e within 10 % of 0.05 (the roll correction)."""
+    import numpy as np
+
+    import railsim
+
+    table = railsim.load_vehicle(aero="none", contact="conical:0.05/60E1").contact_table
+    assert table.description.startswith("conical:0.05/60E1")
+    y = np.array([1e-3, 2e-3, 3e-3])
+    dr = np.abs(np.interp(y, table.y, table.channels["r_L"]) - np.interp(y, table.y, table.channels["r_R"]))
+    assert dr / (2 * y) == pytest.approx(np.full(3, 0.05), rel=0.10)
+    analytic = railsim.load_vehicle(aero="none", contact="conical:0.05").contact_table
+    assert analytic.description == "conical:0.05"  # the cone alone: the analytic table

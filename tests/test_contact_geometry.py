@@ -11,7 +11,8 @@ from scipy.optimize import fsolve
 from railsim.contact.conicity import equivalent_conicity
 from railsim.contact.geometry import Track, contact_geometry, geometry_table
 from railsim.contact.pair import profile_pair
-from railsim.contact.profiles import RailProfile, conical, rail_60e1, s1002
+from railsim.contact.profile import RailProfile
+from railsim.contact.standard_profiles import conical, rail_60e1, s1002
 
 Y5 = np.linspace(-0.005, 0.005, 1001)
 

@@ -1,4 +1,4 @@
-"""Tests for railsim.contact.profiles: generators, readers, canting, interpolation."""
+"""Tests for the wheel and rail profiles: generators, readers, canting, interpolation."""
 
 from __future__ import annotations
 
@@ -9,16 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railsim.contact.profiles import (
+from railsim.contact.profile import RailProfile, WheelProfile, cant
+from railsim.contact.profile_io import load_profile, read_simpack, read_yz
+from railsim.contact.standard_profiles import (
     S1002_SECTIONS,
-    RailProfile,
-    WheelProfile,
-    cant,
     conical,
-    load_profile,
     rail_60e1,
-    read_simpack,
-    read_yz,
     s1002,
     s1002_radius_increment_mm,
     uic60,
@@ -466,7 +462,7 @@ def _error(path: Path, kind: str = "wheel") -> str:
     """The one-line ProfileError message of ``load_profile(path, kind)`` (raised without any warning)."""
     import warnings
 
-    from railsim.contact.profiles import ProfileError
+    from railsim.contact.profile import ProfileError
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -478,7 +474,7 @@ def _error(path: Path, kind: str = "wheel") -> str:
 
 
 def test_profile_error_is_an_input_error_and_a_value_error():
-    from railsim.contact.profiles import ProfileError
+    from railsim.contact.profile import ProfileError
     from railsim.errors import InputError
 
     assert issubclass(ProfileError, InputError) and issubclass(ProfileError, ValueError)
@@ -691,18 +687,18 @@ def test_missing_files_directories_and_devices_give_one_line(tmp_path):
     d.mkdir()
     assert _error(d).endswith("profiles.prw: is a directory, not a profile file")
     if Path("/dev/null").exists():
-        from railsim.contact.profiles import ProfileError
+        from railsim.contact.profile import ProfileError
 
         with pytest.raises(ProfileError, match=r"/dev/null: not a regular file"):
             load_profile("/dev/null", "rail")
-    from railsim.contact.profiles import ProfileError
+    from railsim.contact.profile import ProfileError
 
     with pytest.raises(ProfileError, match="no such file"):
         read_yz(tmp_path / "nope.txt")
     with pytest.raises(ProfileError, match="is a directory"):
         read_simpack(d)
     # larger than any profile file: refused from its size, before reading (a sparse file)
-    from railsim.contact.profiles import MAX_FILE_BYTES
+    from railsim.contact.profile_io import MAX_FILE_BYTES
 
     big = tmp_path / "big.txt"
     with big.open("wb") as fh:
@@ -714,7 +710,7 @@ def test_missing_files_directories_and_devices_give_one_line(tmp_path):
 
 
 def test_generators_and_classes_refuse_implausible_sizes():
-    from railsim.contact.profiles import ProfileError
+    from railsim.contact.profile import ProfileError
 
     with pytest.raises(ProfileError, match=r"s1002: 1e\+09 samples, expected 10 to 100000: use fewer samples"):
         s1002(n=10**9)

@@ -24,7 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from railsim.contact.pair import ContactNotice, profile_pair
-from railsim.contact.profiles import RailProfile, WheelProfile, load_profile
+from railsim.contact.profile import RailProfile, WheelProfile
+from railsim.contact.profile_io import load_profile
 from railsim.errors import InputError
 
 PROFILES = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "profiles"

@@ -109,7 +109,7 @@ def _override_vehicle(spec, args, known, vehicle_spec: str | None) -> None:
 
     contact = _contact(args)
     if isinstance(contact, tuple):
-        contact = "::".join(contact)  # the unambiguous pair separator (railsim.model.vehicle._split_pair)
+        contact = "::".join(contact)  # the unambiguous pair separator (railsim.contact.names)
     if contact is not None:
         spec.contact = contact
     _check_lengths(args, ("gauge_mm", "flange_back_mm"))

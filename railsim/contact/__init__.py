@@ -3,9 +3,8 @@
 Modules: :mod:`~railsim.contact.profile` (the wheel and rail profile
 classes, canting, the rail's own inclination),
 :mod:`~railsim.contact.standard_profiles` (S1002, 60E1, conical),
-:mod:`~railsim.contact.profile_io` (file readers, profiles by name;
-:mod:`~railsim.contact.profiles` re-exports all three under the former
-name), :mod:`~railsim.contact.flanged_cone` (a conical tread with the
+:mod:`~railsim.contact.profile_io` (file readers, profiles by name),
+:mod:`~railsim.contact.flanged_cone` (a conical tread with the
 S1002 flange, ``flanged-cone:<lambda>``), :mod:`~railsim.contact.geometry`
 (contact points, rolling radii, angles, roll and height of the wheelset,
 curvatures), :mod:`~railsim.contact.hertz` (semi-axes),

@@ -22,6 +22,7 @@ import numpy as np
 
 from modelgen.model import CompiledODE
 from railsim.contact.geometry import Track
+from railsim.contact.names import parse_contact
 from railsim.contact.tables import ContactTable, conical_table
 from railsim.errors import InputError
 from railsim.model.output_channels import OUTPUT_FIELDS
@@ -231,9 +232,7 @@ def _with_runtime_values(compiled: dict, values: Mapping) -> dict:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f"{spec}: parameter {name!r}, field 'value': must be a finite number, got {value!r}")
         check_parameter(name, float(value), "" if v["signed"] else v["unit"], where=f"{spec}: parameter")
-        parameters.append(
-            {"name": name, "value": float(value), **{k: v[k] for k in ("unit", "description", "source")}}
-        )
+        parameters.append({"name": name, "value": float(value), **{k: v[k] for k in ("unit", "description", "source")}})
     meta["parameters"] = parameters
     for t in meta["tables"]:
         t.update(x=[], y=[], x_unit="", y_unit="", description="", source="")
@@ -296,34 +295,22 @@ def resolve_contact(
 ) -> ContactTable:
     """A contact table from a table, a pair name, a (wheel, rail) pair, or the default pair.
 
-    Names (see :func:`_split_pair`): ``WHEEL::RAIL`` or ``WHEEL,RAIL``
-    (unambiguous, for any file paths), or ``WHEEL/RAIL`` with profile names
-    or files understood by :func:`railsim.contact.profiles.load_profile`
-    (default ``S1002/60E1``, rails inclined 1:40), e.g.
-    ``flanged-cone:0.05/60E1`` or ``/data/w.prw//data/r.prr``; a wheel alone
-    (``flanged-cone:0.05``, ``S1002`` or a wheel file) runs on the default
-    rail, 60E1 at 1:40.  A tuple ``(wheel, rail)`` (the command line's
-    ``--wheel``/``--rail``) needs no splitting.  These go through
-    :func:`railsim.contact.pair.profile_pair` (the contact-geometry solver),
-    whose table description names the pair, e.g. ``flanged-cone:0.05/60E1 1:40``;
-    a rail file that is already inclined in its own coordinates is not
-    inclined again (see :func:`railsim.contact.pair.profile_pair`).
-    ``conical:<lambda>`` (case-insensitive) is the analytic conical case
-    (:func:`railsim.contact.tables.conical_table`).  The nominal radius,
-    reference load and elastic constants are the model's parameters ``r_0``,
-    ``N_0``, ``E_mod`` and ``nu``.
+    Names are parsed by :func:`railsim.contact.names.parse_contact`:
+    ``conical:<lambda>`` alone is the analytic cone
+    (:func:`railsim.contact.tables.conical_table`); every other name
+    (``S1002/60E1``, ``flanged-cone:0.05/60E1``, ``conical:0.05/60E1``,
+    ``WHEEL::RAIL`` for any file paths, a wheel alone on 60E1) and a tuple
+    ``(wheel, rail)`` (the command line's ``--wheel``/``--rail``) are
+    profile pairs, solved by :func:`railsim.contact.pair.profile_pair`
+    (whose table description names the pair, e.g. ``flanged-cone:0.05/60E1
+    1:40``; a rail file already inclined in its own coordinates is not
+    inclined again).  The nominal radius, reference load and elastic
+    constants are the model's parameters ``r_0``, ``N_0``, ``E_mod`` and
+    ``nu``.
     """
     if isinstance(contact, ContactTable):
         return contact
     p = model.params
-    if isinstance(contact, str) and contact.strip().lower().startswith("conical:"):
-        try:
-            lam = float(contact.split(":", 1)[1])
-        except ValueError:
-            raise InputError(f"contact {contact!r}: expected conical:<conicity>, e.g. conical:0.05") from None
-        return conical_table(
-            lam, r0=p["r_0"], a0=p["a_0"], normal_load=p["N_0"], young_modulus=p["E_mod"], poisson=p["nu"]
-        )
     from railsim.contact.pair import DEFAULT_PAIR, profile_pair
 
     if contact is None:
@@ -333,7 +320,17 @@ def resolve_contact(
             raise InputError(f"contact {contact!r}: expected a (wheel, rail) pair of profile names or files")
         wheel, rail = (c.strip() for c in contact)
     else:
-        wheel, rail = _split_pair(contact)
+        parsed = parse_contact(contact)
+        if parsed.analytic:
+            return conical_table(
+                parsed.conicity,
+                r0=p["r_0"],
+                a0=p["a_0"],
+                normal_load=p["N_0"],
+                young_modulus=p["E_mod"],
+                poisson=p["nu"],
+            )
+        wheel, rail = parsed.wheel, parsed.rail
     t = Track() if track is None else track
     return profile_pair(
         wheel,
@@ -346,73 +343,3 @@ def resolve_contact(
         young_modulus=p["E_mod"],
         poisson=p["nu"],
     ).table
-
-
-#: Separators of a profile pair that never occur in a profile name, tried before ``/``.
-PAIR_SEPARATORS = ("::", ",")
-
-
-def _is_wheel(text: str) -> bool:
-    """Whether ``text`` names a built-in wheel profile (value not checked) or an existing file."""
-    low = text.strip().lower()
-    if low == "s1002" or low.startswith(("conical:", "flanged-cone:")):
-        return True
-    try:
-        return Path(text.strip()).expanduser().is_file()
-    except (OSError, ValueError):
-        return False
-
-
-def _looks_like_file(text: str) -> bool:
-    """Whether ``text`` ends in a profile-file suffix (``.prw``, ``.prr``, ``.txt``, ...), existing or not."""
-    from railsim.contact.profiles import _PROFILE_SUFFIXES
-
-    return Path(text.strip()).suffix.lower() in _PROFILE_SUFFIXES
-
-
-def _split_pair(name: str) -> tuple[str, str]:
-    """Split a profile-pair name into (wheel, rail).
-
-    Rules, in order:
-
-    1. ``WHEEL::RAIL`` or ``WHEEL,RAIL``: split at the (first) ``::``, else
-       at the (first) comma; either side may be any path, e.g.
-       ``/data/w.prw::/data/r.prr``.
-    2. ``WHEEL/RAIL``: split at the first ``/`` whose left part is a
-       built-in wheel name or an existing file
-       (``/data/w.prw//data/r.prr`` -> ``("/data/w.prw", "/data/r.prr")``
-       when ``/data/w.prw`` exists); failing that, at the first ``/`` whose
-       left part ends in a profile-file suffix (``.prw``, ``.prr``,
-       ``.txt``, ``.dat``, ``.csv``, ...), so that a missing file is
-       reported by name rather than as a bad pair.
-    3. A name without a separator, or a wheel file alone, is a wheel on the
-       default rail (60E1).
-
-    Its validity is checked by :func:`railsim.contact.profiles.load_profile`.
-    """
-    from railsim.contact.pair import DEFAULT_PAIR
-
-    text = name.strip()
-    if not text:
-        raise InputError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
-    for sep in PAIR_SEPARATORS:
-        if sep in text:
-            wheel, _, rail = text.partition(sep)
-            if not wheel.strip() or not rail.strip():
-                raise InputError(f"contact {name!r}: expected WHEEL{sep}RAIL with a wheel and a rail on either side")
-            return wheel.strip(), rail.strip()
-    if "/" not in text:
-        return text, DEFAULT_PAIR[1]
-    cuts = [i for i, ch in enumerate(text) if ch == "/" and 0 < i < len(text) - 1]
-    for i in cuts:
-        if _is_wheel(text[:i]):
-            return text[:i], text[i + 1 :]
-    if _is_wheel(text):  # a wheel file alone
-        return text, DEFAULT_PAIR[1]
-    for i in cuts:
-        if _looks_like_file(text[:i]):
-            return text[:i], text[i + 1 :]
-    raise InputError(
-        f"contact {name!r}: expected WHEEL/RAIL (e.g. S1002/60E1 or flanged-cone:0.05/60E1) with a known wheel name"
-        " or an existing wheel file before a '/'; for file paths write WHEEL::RAIL or use --wheel FILE --rail FILE"
-    )

@@ -59,8 +59,7 @@ class SimulationResult:
     event_index : numpy.ndarray
         Which event each row of ``event_t`` is: the index into the
         ``events`` list passed to :func:`~railsim.running.simulate.simulate`,
-        integer, shape (n_events,) (empty for runs without events, and for
-        files written before it was stored).
+        integer, shape (n_events,) (empty for runs without events).
     attrs : dict
         Further metadata (aerodynamic mode, contact table, versions).
     state_units : list of str
@@ -70,8 +69,7 @@ class SimulationResult:
         forces Y, Y/Q, sum Y, accelerations; see :meth:`outputs`).
     output_info : list of dict
         What each channel is (``quantity``, ``body``, ``side``, ``element``;
-        see :mod:`railsim.model.output_channels`), from the model or the file;
-        empty for files written before it was stored.
+        see :mod:`railsim.model.output_channels`), from the model or the file.
     y : numpy.ndarray or None
         The output channels at the output times, shape (n, n_outputs), once
         computed (:meth:`compute_outputs`) or loaded from a file.
@@ -353,10 +351,7 @@ class SimulationResult:
                 and k not in ("status", "partial", "message", "method", "wall_s", "model_hash", "bodies")
             }
             names = [str(s) for s in ds["state"].values]
-            if "x" in ds:  # files of railsim before the states were stored once
-                x = ds["x"].values.astype(float)
-            else:
-                x = np.column_stack([ds[n].values.astype(float) for n in names])
+            x = np.column_stack([ds[n].values.astype(float) for n in names])
             out_names = [n for n in ds.data_vars if ds[n].attrs.get("kind") == "output"]
             has_events = "event_t" in ds
             return cls(
@@ -374,7 +369,7 @@ class SimulationResult:
                 event_index=ds["event_index"].values.astype(np.int64)
                 if "event_index" in ds
                 else np.zeros(0, dtype=np.int64),
-                state_units=[str(ds[n].attrs.get("units", "")) for n in names] if "x" not in ds else [],
+                state_units=[str(ds[n].attrs.get("units", "")) for n in names],
                 output_names=[str(n) for n in out_names],
                 output_units=[str(ds[n].attrs.get("units", "")) for n in out_names],
                 output_descriptions=[str(ds[n].attrs.get("long_name", "")) for n in out_names],
