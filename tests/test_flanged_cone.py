@@ -27,11 +27,11 @@ from railsim.contact.flanged_cone import (
     flanged_cone_shape,
 )
 from railsim.contact.geometry import ContactGeometry, Track, contact_geometry
+from railsim.contact.names import split_pair as _split_pair
 from railsim.contact.pair import profile_pair
 from railsim.contact.profile import cant
 from railsim.contact.profile_io import WHEEL_NAMES, load_profile
 from railsim.contact.standard_profiles import S1002_SECTIONS, conical, rail_60e1, s1002_radius_increment_mm
-from railsim.contact.names import split_pair as _split_pair
 
 LAMBDAS = (0.01, 0.03, 0.1, 0.2, 0.3, 0.49)
 #: Conicities of the flange-contact table in the report.
