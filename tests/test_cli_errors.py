@@ -344,7 +344,7 @@ def test_only_the_expected_failures_are_bad_input_and_a_bare_value_error_is_a_bu
     from modelgen.errors import BuildError, SpecError
     from modelgen.errors import UnknownNameError as UnknownModelName
     from modelgen.expr import ExpressionError
-    from railsim.cli.main import exit_status
+    from railsim.cli.common import exit_status
     from railsim.errors import InputError, NumericalError, UnknownNameError, UsageError
 
     assert exit_status(ValueError("a bug's ValueError")) is None  # internal error, not "bad input"

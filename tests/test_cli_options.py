@@ -18,7 +18,8 @@ import pytest
 from cli_helpers import run_main
 from conftest import REFERENCE
 
-from railsim.cli.main import _parser, main, parse_param_sources
+from railsim.cli.common import parse_param_sources
+from railsim.cli.main import _parser, main
 from railsim.errors import EXIT_INPUT, EXIT_USAGE, InputError, UsageError
 
 VEHICLE_COMMANDS = [

@@ -10,9 +10,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from railsim.cli.main import UsageError, add_debug, add_vehicle_options, print_json
+from railsim.cli.common import add_debug, add_vehicle_options, print_json
 from railsim.cli.output_paths import check_output_dir
-from railsim.errors import EXIT_INTERRUPTED
+from railsim.errors import EXIT_INTERRUPTED, UsageError
 
 VEHICLE_NOTE = (
     "The vehicle options override the study file's vehicle: --contact/--wheel/--rail its contact, "
@@ -104,15 +104,15 @@ def cmd_study(args) -> int:
 
 def _override_vehicle(spec, args, known, vehicle_spec: str | None) -> None:
     """Apply the command line's vehicle options to the study ``spec`` (see :data:`VEHICLE_NOTE`)."""
-    from railsim.cli.main import _check_lengths, _contact, parse_param_sources
+    from railsim.cli.common import check_lengths, contact_option, parse_param_sources
     from railsim.contact.pair import parse_inclination
 
-    contact = _contact(args)
+    contact = contact_option(args)
     if isinstance(contact, tuple):
         contact = "::".join(contact)  # the unambiguous pair separator (railsim.contact.names)
     if contact is not None:
         spec.contact = contact
-    _check_lengths(args, ("gauge_mm", "flange_back_mm"))
+    check_lengths(args, ("gauge_mm", "flange_back_mm"))
     track = {
         "inclination": parse_inclination(args.cant),
         "gauge": args.gauge_mm / 1e3,

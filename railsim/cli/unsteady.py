@@ -10,15 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from railsim.cli.main import (
-    AERO_HELP,
-    UsageError,
-    _check_speed,
-    _load,
-    check_disturbance,
-    print_json,
-)
+from railsim.cli.common import AERO_HELP, check_disturbance, check_speed, load_model, print_json
 from railsim.cli.output_paths import PLOT_SUFFIXES, check_output_file
+from railsim.errors import UsageError
 from railsim.limits import check_steps
 from railsim.model.state_roles import lateral_displacements
 from railsim.stability.critical_report import _mm, cycle_json
@@ -205,7 +199,7 @@ def cmd_lyapunov(args) -> int:
     from railsim.analysis.lyapunov import lyapunov_spectrum
     from railsim.stability.equilibrium import initial_state
 
-    _check_speed("--speed", args.speed)
+    check_speed("--speed", args.speed)
 
     for flag in ("t_end", "dt"):
         value = getattr(args, flag)
@@ -226,7 +220,7 @@ def cmd_lyapunov(args) -> int:
             k = int(args.k)
         except ValueError:
             raise UsageError(f"--k must be a whole number or 'full', got {args.k!r}") from None
-    model = _load(args).with_params(V=from_kmh(args.speed))
+    model = load_model(args).with_params(V=from_kmh(args.speed))
     if args.series is not None and args.series not in model.state_names:
         raise UsageError(f"--series {args.series!r}: not a state (see `railsim info`)")
     forcing = args.forcing_phase and bool(model.params["k_unsteady"])

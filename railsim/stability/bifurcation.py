@@ -47,6 +47,7 @@ from railsim.errors import InputError
 from railsim.model.state_roles import wheelset_lateral
 from railsim.stability.attractors import Attractor
 from railsim.stability.hunting import EnsembleSettings, Member, run_members, start_members
+from railsim.stability.motions import branch_name, flange_clearance
 from railsim.units import kmh
 
 __all__ = ["AttractorBranch", "BifurcationDiagram", "BranchPoint", "bifurcation_diagram"]
@@ -340,7 +341,6 @@ def bifurcation_diagram(
         CriticalSpeedResult,
         CycleSample,
         HuntingBranch,
-        flange_clearance,
         shooting,
     )
     from railsim.stability.hunting import EnsembleSettings as _Settings
@@ -429,28 +429,6 @@ def bifurcation_diagram(
     if note:
         notes.append(note)
     return diagram
-
-
-def branch_name(model, a: Attractor, speed: float) -> str:
-    """E.g. ``wheelset cycle of the front bogie, 20.77 Hz, 1.36 mm at 600 km/h``: the kind by frequency (bogie
-    hunting below 8 Hz) and what takes part (the wheelsets that move by 30 % of the size or more: a bogie's,
-    both bogies', or the wheelsets by number)."""
-    from railsim.model.state_roles import bogie_dofs
-
-    kind = "bogie hunting" if a.frequency < 8.0 else "wheelset cycle"
-    wheelsets = wheelset_lateral(model)
-    moving = {n for n in wheelsets if a.amplitudes.get(n, 0.0) >= 0.3 * a.size}
-    bogies = bogie_dofs(model)
-    whole = [b for b, (ys, _) in sorted(bogies.items()) if moving == {n for n in ys if n in wheelsets}]
-    if len(bogies) >= 2 and whole:
-        kind += f" of the {dict(zip(sorted(bogies), ('front', 'rear'))).get(whole[0], f'{whole[0]}.')} bogie"
-    elif len(bogies) >= 2 and moving == set(wheelsets):
-        kind += " of both bogies" if len(bogies) == 2 else " of every bogie"
-    elif len(wheelsets) > 1 and moving:
-        numbers = [str(k + 1) for k, n in enumerate(wheelsets) if n in moving]
-        kind += f" of wheelset{'s' if len(numbers) > 1 else ''} {', '.join(numbers)}"
-    freq = f"{a.frequency:.2f} Hz" if np.isfinite(a.frequency) else "no frequency"
-    return f"{kind}, {freq}, {1e3 * a.size:.2f} mm at {kmh(speed):.0f} km/h"
 
 
 def _merged(branches: list[AttractorBranch], wheelsets: tuple[str, ...]) -> list[AttractorBranch]:

@@ -42,6 +42,7 @@ import numpy as np
 from railsim.analysis.signals import crossing_frequency
 from railsim.errors import InputError, NumericalError
 from railsim.model.state_roles import StateRoles, bogie_dofs, leading_wheelset_lateral, state_roles
+from railsim.stability.motions import bogie_disturbance, branch_name, flange_clearance
 from railsim.units import KMH, from_kmh, kmh
 
 # The lateral displacements reported at every point (the paper's Fig. 8) are those of the model's state roles
@@ -51,25 +52,6 @@ from railsim.units import KMH, from_kmh, kmh
 
 class NoHuntingError(NumericalError):
     """No hunting cycle was found where one was looked for."""
-
-
-def bogie_disturbance(model, x_eq, *, lateral: float = 7e-3, yaw: float = 3e-3, bogies=(1,)) -> np.ndarray:
-    """The equilibrium with the wheelsets and frame of each given bogie displaced by ``lateral`` [m] and yawed
-    by ``yaw`` [rad] together (the large 2 Hz bogie hunting is reached this way, not from one wheelset).
-
-    Bogies are numbered from 1 in state order of their frames, their DOFs from the model's state roles
-    (:func:`railsim.model.state_roles.bogie_dofs`)."""
-    x = np.array(x_eq, dtype=float)
-    dofs = bogie_dofs(model)
-    for b in bogies:
-        if b not in dofs:
-            raise InputError(f"no bogie {b}: the model has {len(dofs)}")
-        ys, psis = dofs[b]
-        for name in ys:
-            x[model.state_index(name)] += lateral
-        for name in psis:
-            x[model.state_index(name)] += yaw
-    return x
 
 
 @dataclass
@@ -1037,23 +1019,6 @@ def bifurcation_type(speed: float | None, report, tol: float) -> tuple[str | Non
     )
 
 
-def flange_clearance(model) -> float | None:
-    """Lateral displacement [m] at which the wheelsets reach flange contact on the model's contact table.
-
-    The smallest |y| at which a contact angle exceeds 0.5 rad (29°, far
-    above any tread's slope: the flange root); None for a table without one.
-    """
-    table = getattr(model, "contact_table", None)
-    if table is None:
-        return None
-    y = np.asarray(table.y)
-    steep = np.zeros(y.shape, dtype=bool)
-    for c in ("delta_L", "delta_R"):
-        if c in table.channels:
-            steep |= np.abs(np.asarray(table.channels[c])) > 0.5
-    return float(np.min(np.abs(y[steep]))) if np.any(steep) else None
-
-
 def _equilibrium_at(model, speed: float) -> np.ndarray:
     """The equilibrium of ``model`` at ``speed`` [m/s]."""
     from railsim.stability.equilibrium import equilibrium
@@ -1064,8 +1029,6 @@ def _equilibrium_at(model, speed: float) -> np.ndarray:
 def _hunting_branches(model, ens) -> list[HuntingBranch]:
     """The ensemble's distinct attractors at the start as branches, each with a member's state on it (a member
     whose motion is periodic where there is one: shooting and the ramp start from it)."""
-    from railsim.stability.bifurcation import branch_name
-
     roles = state_roles(model)
     start = next(lk for lk in ens.looks if lk.phase == "start")
     seen = {i: (a, st) for i, a, st in zip(start.members, start.attractors, start.states)}

@@ -70,6 +70,7 @@ from railsim.model.state_roles import bogie_dofs, leading_wheelset_lateral, stat
 from railsim.running.ensemble import Watch, integrate_ensemble
 from railsim.running.vehicle_checks import FLANGE_LIMIT
 from railsim.stability.attractors import Attractor, classify
+from railsim.stability.motions import bogie_disturbance
 from railsim.units import from_kmh, kmh
 
 __all__ = [
@@ -513,8 +514,6 @@ def start_members(model, x_eq: np.ndarray, settings: EnsembleSettings) -> list[M
     uniform in ±7 mm, its yaw in ±3 mrad) up to ``settings.members``.  A
     vehicle without bogies gets the first and random ones on its wheelsets.
     """
-    from railsim.stability.critical import bogie_disturbance
-
     lead = leading_wheelset_lateral(model)
     rng = np.random.default_rng(settings.seed)
     starts: list[tuple[str, np.ndarray]] = []

@@ -1,0 +1,140 @@
+"""``railsim simulate``: one run, its result file, figures, safety quotients and JSON."""
+
+from __future__ import annotations
+
+import sys
+
+from railsim.cli.common import (
+    check_disturbance,
+    check_speed,
+    load_model,
+    print_json,
+)
+from railsim.cli.output_paths import check_output_dir, check_output_file
+from railsim.errors import (
+    EXIT_INTERRUPTED,
+    EXIT_NUMERICAL,
+    NumericalError,
+    UsageError,
+)
+from railsim.units import from_kmh
+
+
+def cmd_simulate(args) -> int:
+    import numpy as np
+
+    from railsim.assessment.safety import safety_quotients
+    from railsim.model.output_channels import output_info
+    from railsim.model.state_roles import lateral_displacements, leading_wheelset_lateral
+    from railsim.plots.simulation import poincare_crossings, write_simulation_plots
+    from railsim.running.simulate import METHODS, default_output_dt, poincare_section, simulate
+    from railsim.stability.equilibrium import initial_state
+
+    check_speed("--speed", args.speed)
+    if args.method not in METHODS:
+        raise UsageError(f"--method must be one of {', '.join(METHODS)}, got {args.method!r}")
+    for flag in ("t_end", "dt", "output_dt", "rtol"):
+        value = getattr(args, flag)
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise UsageError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
+    output_dt = default_output_dt(args.t_end, args.dt) if args.output_dt is None else max(args.output_dt, args.dt)
+    if (args.float32 or args.compress) and not args.out:
+        raise UsageError("--float32 and --compress describe the --out file: give --out FILE.nc")
+    if args.out:
+        check_output_file("--out", args.out, (".nc",))
+    if args.plot:
+        check_output_dir("--plot", args.plot)
+    check_disturbance(args.disturbance_mm)
+    model = load_model(args).with_params(V=from_kmh(args.speed))
+    x0 = initial_state(model, disturbance=args.disturbance_mm * 1e-3)
+    lead = leading_wheelset_lateral(model)  # y_w1 of the paper vehicle
+    events = [poincare_section(model)] if args.method == "dopri5" else None
+    res = simulate(
+        model,
+        t_end=args.t_end,
+        dt=args.dt if args.method == "rk4" else None,
+        x0=x0,
+        method=args.method,
+        output_dt=output_dt,
+        rtol=args.rtol,
+        atol=args.rtol * 1e-2,
+        events=events,
+        progress=not args.quiet and not args.json,
+        keep_partial_on_interrupt=True,
+    )
+    storage = {
+        "outputs": args.outputs,
+        "precision": "float32" if args.float32 else "float64",
+        "compress": args.compress,
+    }
+    if res.status == "interrupted":
+        if args.out and res.t.size > 1:
+            res.save(args.out, **storage)
+        kept = f"; the partial result is in {args.out}" if args.out and res.t.size > 1 else ""
+        print(f"railsim simulate: interrupted at t = {res.t[-1]:.4g} s{kept}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if res.t.size < 2:
+        raise NumericalError(f"the run stopped at its first step: {res.message}")
+    window = args.window if args.window else min(5.0, 0.5 * (res.t[-1] - res.t[0]))
+    if not window > 0:
+        raise UsageError(f"--window must be positive, got {window:g}")
+    amplitudes = {n: 1e3 * res.amplitude(n, window) for n in lateral_displacements(model)}
+    freq = res.dominant_frequency(lead, window) if res.t.size > 8 else float("nan")
+    try:
+        safety = safety_quotients(res, window=window)
+    except ValueError as exc:  # a vehicle without wheel channels or without a car body on two bogies
+        safety, safety_note = None, str(exc)
+    if args.out:
+        res.save(args.out, **storage)
+    plots = write_simulation_plots(res, model, aero=args.aero, window=window, directory=args.plot) if args.plot else []
+    summary = {
+        "status": res.status,
+        "message": res.message,
+        "speed_kmh": args.speed,
+        "aero": args.aero,
+        "method": args.method,
+        "contact": model.contact_table.description,
+        "simulated_s": float(res.t[-1] - res.t[0]),
+        "wall_s": res.wall_s,
+        "window_s": window,
+        "amplitudes_mm": amplitudes,
+        "dominant_frequency_hz": freq,
+        "poincare_points": int(res.event_t.size) if res.event_t.size else int(poincare_crossings(res, lead)[0].size),
+        "output_dt_s": output_dt,
+        "safety": safety.as_dict() if safety else None,
+        "out": args.out,
+        "plots": plots,
+    }
+    if args.outputs:
+        summary["max_outputs"] = res.max_outputs()
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"{args.speed:g} km/h, {args.aero} aerodynamic loads, {summary['contact']}: {res.status} ({res.message})")
+        print(
+            f"nominal amplitudes [mm] over the last {window:g} s: "
+            + ", ".join(f"{n} {a:.3f}" for n, a in amplitudes.items())
+        )
+        print(
+            f"dominant frequency of {lead}: {freq:.3f} Hz; {summary['simulated_s']:g} s simulated in {res.wall_s:.2f} s"
+        )
+        if safety:
+            print(f"running safety over the last {window:g} s (2 m sliding mean):")
+            for line in safety.lines():
+                print(f"  {line}")
+        else:
+            print(f"running safety: not assessed ({safety_note})")
+        if args.outputs:
+            wheel_rail = {
+                i["name"]
+                for i in output_info(res)
+                if i["quantity"] in ("wheel load", "lateral wheel force", "track-shifting force")
+            }
+            top = sorted(summary["max_outputs"].items(), key=lambda kv: -(kv[1] or 0.0))
+            forces = [f"{k} {v / 1e3:.2f} kN" for k, v in top if k in wheel_rail][:4]
+            print(f"largest wheel-rail forces over the run: {', '.join(forces)}; all channels in {args.out or '--out'}")
+    if res.status != "ok":
+        kept = f" (the result up to then is in {args.out})" if args.out else ""
+        print(f"railsim simulate: error: stopped early ({res.status}): {res.message}{kept}", file=sys.stderr)
+        return EXIT_NUMERICAL
+    return 0
