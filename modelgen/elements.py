@@ -196,6 +196,13 @@ def _force_document(d, el: Element, tex: Latex, names: tuple[str, ...] = (), ext
     return lines
 
 
+def _pair_of_forces(d, source: str, a: Point, b: Point, axis: str, F: sp.Expr) -> None:
+    """Newton's third law for a force ``F`` along track ``axis``: +F at point ``a`` (``from``), -F at ``b``."""
+    e = unit(axis)
+    d.add_load(a.body, scale(F, e), a.at, source, bearing=a.bearing)
+    d.add_load(b.body, scale(-F, e), b.at, source, bearing=b.bearing)
+
+
 def _force_channel(d, el: Element, name: str, unit_: str, what: str, quantity: str) -> OutputChannel:
     label = el.label or el.kind.replace("_", " ")
     return OutputChannel(name, d.symbols[name], unit_, f"{what} of the {label}", quantity, element=el.name)
@@ -232,9 +239,7 @@ class SpringDamper(ElementKind):
             el.equation,
             el.label,
         )
-        e = unit(f["axis"])
-        d.add_load(a.body, scale(F, e), a.at, el.name, bearing=a.bearing)
-        d.add_load(b.body, scale(-F, e), b.at, el.name, bearing=b.bearing)
+        _pair_of_forces(d, el.name, a, b, f["axis"], F)
 
     def outputs(self, d, el: Element) -> list[OutputChannel]:
         return [_force_channel(d, el, el.name, "N", "force", "element force")]
@@ -273,9 +278,7 @@ class PwlSpring(ElementKind):
             el.equation,
             el.label,
         )
-        a, b, e = f["from"], f["to"], unit(f["axis"])
-        d.add_load(a.body, scale(F, e), a.at, el.name, bearing=a.bearing)
-        d.add_load(b.body, scale(-F, e), b.at, el.name, bearing=b.bearing)
+        _pair_of_forces(d, el.name, f["from"], f["to"], f["axis"], F)
 
     def outputs(self, d, el: Element) -> list[OutputChannel]:
         label = el.label or el.kind.replace("_", " ")
@@ -451,8 +454,7 @@ class Bushing(ElementKind):
                 delta = d.displacement(b)[ax] - d.displacement(a)[ax]
                 rate = d.velocity(b)[ax] - d.velocity(a)[ax]
                 F = d.define(name, K * delta + C * rate, "element", el.name, el.equation, el.label)
-                d.add_load(a.body, scale(F, e), a.at, el.name, bearing=a.bearing)
-                d.add_load(b.body, scale(-F, e), b.at, el.name, bearing=b.bearing)
+                _pair_of_forces(d, el.name, a, b, axis, F)
             else:
                 (th_a, w_a), (th_b, w_b) = _rotation(d, a.body, axis), _rotation(d, b.body, axis)
                 M = d.define(name, K * (th_b - th_a) + C * (w_b - w_a), "element", el.name, el.equation, el.label)
