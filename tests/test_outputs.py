@@ -250,3 +250,25 @@ def test_storage_options_need_an_out_file(capsys):
 
     assert main(["simulate", "--speed", "300", "--t-end", "0.1", "--float32"]) == 2
     assert "give --out FILE.nc" in capsys.readouterr().err
+
+
+def test_a_run_shorter_than_the_sliding_mean_is_assessed_on_its_whole_record(tmp_path):
+    """0.1 s at 100 km/h is 2.8 m of track, its last 0.05 s 1.4 m: under the 2 m window of EN 14363 every
+    sliding mean is the mean of the record; the report says so, and the command keeps its result file."""
+    model = railsim.load_vehicle(aero="none", V=100 / 3.6)
+    x0 = np.zeros(model.n_states)
+    x0[model.state_index("y_w1")] = 3e-3
+    r = simulate(model, t_end=0.1, x0=x0)
+    report = safety_quotients(r, window=0.05)
+    sel = r.window(0.05)
+    yq = [np.abs(np.mean(r.y[sel, j])) for j, n in enumerate(r.output_names) if n.startswith("YQ_")]
+    assert report.shorter_than_the_sliding_mean and report.record_s == pytest.approx(0.05, abs=1e-9)
+    assert report.criteria["Y/Q"].value == pytest.approx(max(yq), rel=1e-12)
+    assert any("shorter than the 2 m sliding mean" in line for line in report.lines())
+    long = safety_quotients(simulate(model, t_end=0.3, x0=x0), window=0.2)
+    assert not long.shorter_than_the_sliding_mean
+    from railsim.cli.main import main
+
+    out = tmp_path / "short.nc"
+    assert main(["simulate", "--speed", "100", "--t-end", "0.1", "--out", str(out), "--quiet"]) == 0
+    assert out.stat().st_size > 0

@@ -82,12 +82,20 @@ class SafetyReport:
     bump_stops: dict[str, dict] = field(default_factory=dict)
     window_s: float | None = None
     sliding_mean_s: float = 0.0
+    #: The assessed record's length [s]; shorter than ``sliding_mean_s`` means the 2 m mean is the record's mean.
+    record_s: float | None = None
+
+    @property
+    def shorter_than_the_sliding_mean(self) -> bool:
+        """True when the record is shorter than one sliding-mean window (less than 2 m of track)."""
+        return self.record_s is not None and self.record_s < self.sliding_mean_s
 
     def as_dict(self) -> dict:
         """Plain data for JSON (SI units)."""
         return {
             "window_s": self.window_s,
             "sliding_mean_s": self.sliding_mean_s,
+            "record_s": self.record_s,
             "criteria": {k: c.as_dict() for k, c in self.criteria.items()},
             "bump_stops": self.bump_stops,
         }
@@ -95,6 +103,11 @@ class SafetyReport:
     def lines(self) -> list[str]:
         """One line per criterion and per engaged bump stop, for people."""
         out = []
+        if self.shorter_than_the_sliding_mean:
+            out.append(
+                f"note: the record ({self.record_s:.3g} s) is shorter than the 2 m sliding mean "
+                f"({self.sliding_mean_s:.3g} s): the values are means over the whole record, not an EN 14363 assessment"
+            )
         for c in self.criteria.values():
             scale, unit = (1e-3, "kN") if c.unit == "N" else (1.0, "")
             verdict = "" if c.ok is None else ("ok" if c.ok else "EXCEEDED")
@@ -112,13 +125,19 @@ class SafetyReport:
 
 
 def _sliding_mean(t: np.ndarray, y: np.ndarray, seconds: float) -> np.ndarray:
-    """Centred moving average over ``seconds`` of a uniformly sampled signal (unchanged when shorter than 2 rows)."""
+    """Centred moving average over ``seconds`` of a uniformly sampled signal, one value per sample.
+
+    Unchanged when the window holds fewer than 2 rows; a record shorter than the window (a run of less than
+    2 m of track) is inside every window: each value is the mean of the whole record.
+    """
     if t.size < 3 or seconds <= 0:
         return y
     dt = float(np.median(np.diff(t)))
     n = int(round(seconds / dt))
     if n < 2:
         return y
+    if n > y.size:
+        return np.full(y.shape, float(np.mean(y)))
     kernel = np.ones(n) / n
     return np.convolve(y, kernel, mode="same")
 
@@ -196,4 +215,5 @@ def safety_quotients(result, window: float | None = None, model=None) -> SafetyR
             "engaged_share": float(np.mean(engaged > 0.5)) if engaged.size else 0.0,
             "max_deflection_m": float(np.max(np.abs(deflection))) if deflection.size else 0.0,
         }
-    return SafetyReport(criteria, bumps, window, seconds)
+    record = float(t[-1] - t[0]) if t.size else 0.0
+    return SafetyReport(criteria, bumps, window, seconds, record)
