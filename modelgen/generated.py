@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -143,6 +144,47 @@ def structure_key(spec_path: Path | SpecSource) -> str:
     from modelgen.build import cache_key
 
     return cache_key("spec " + json.dumps(_structure(SpecSource.read(spec_path).raw), sort_keys=True))
+
+
+def validate_spec(spec_path: Path | SpecSource) -> None:
+    """Check a spec in full, as :func:`modelgen.spec.load_spec` does (types, names, signs, sizes, tables), on
+    every path, whatever the cache holds.
+
+    The verdict of a spec's exact bytes (with this code generator) is recorded in the cache
+    (``validated/<sha256>``, written only when the spec passed), so that a spec checked once loads again
+    without SymPy; an edited byte, or another modelgen, checks it again.  Its warnings are given the first
+    time only.
+
+    Raises
+    ------
+    SpecError
+        The one-line error of :func:`modelgen.spec.load_spec`.
+    """
+    from modelgen.build import cache_root, generator_digest
+
+    source = SpecSource.read(spec_path)
+    try:
+        data = source.path.read_bytes()
+    except OSError:
+        data = None
+    marker = None
+    if data is not None:
+        h = hashlib.sha256(b"modelgen-validated-spec\0" + data)
+        generator_digest(h)
+        marker = cache_root() / "validated" / h.hexdigest()
+        if marker.is_file():
+            return
+    from modelgen.spec import load_spec
+
+    load_spec(source.path)
+    if marker is not None:
+        try:
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            tmp = marker.with_name(f".{marker.name}.{os.getpid()}")
+            tmp.write_text(f"{source.path.name}\n")
+            os.replace(tmp, marker)
+        except OSError:
+            pass  # an unwritable cache only means the spec is checked again next time
 
 
 def runtime_values(spec_path: Path | SpecSource) -> dict:

@@ -9,7 +9,6 @@ import pytest
 
 import railsim
 from modelgen.generated import DEFAULT_SPEC, runtime_values, structure_key
-from railsim.errors import InputError
 from railsim.model.vehicle import vehicle_library
 from railsim.stability.equilibrium import equilibrium
 
@@ -68,9 +67,11 @@ def test_an_edited_characteristic_takes_effect(tmp_path):
 
 
 def test_a_non_physical_number_is_one_line_naming_the_file(tmp_path):
+    from modelgen.spec import SpecError
+
     spec = _edited(tmp_path, "neg.toml", K_PX, "K_px = { value = -1.0")
-    with pytest.raises(InputError, match=r"neg\.toml: parameter K_px=-1 \[N/m\]: must not be negative"):
-        railsim.load_vehicle(spec=spec)
+    with pytest.raises(SpecError, match=r"neg\.toml: element 'F_xfL1', field 'stiffness': must be >= 0"):
+        railsim.load_vehicle(spec=spec)  # the spec reader's check, on every path (the structure is cached)
 
 
 def test_contact_defaults_are_the_paper_vehicles():
@@ -82,3 +83,41 @@ def test_contact_defaults_are_the_paper_vehicles():
     assert (defaults.YOUNG_MODULUS, defaults.POISSON) == (values["E_mod"], values["nu"])
     weight = values["g"] * (values["M_c"] + 2 * values["M_f"] + 4 * values["M_w"])
     assert defaults.NORMAL_LOAD == pytest.approx(weight / 8, rel=1e-12)
+
+
+def test_every_spec_is_validated_whatever_the_cache_holds(tmp_path):
+    """The structure of the paper's vehicle is compiled (installed); a copy with a negative stiffness, a NaN in
+    a characteristic or a description of the wrong type has the same structure key and was accepted without a
+    check (issue 22). Each is now refused with the one line of the spec reader; the valid copy still loads."""
+    from modelgen.spec import SpecError
+
+    cases = [
+        (K_PX, "K_px = { value = -1.068e7", "field 'stiffness': must be >= 0"),
+        ("x = [0.0, 0.04, 0.041, 0.045]", "x = [0.0, 0.04, nan, 0.045]", "bump_stop"),
+        ('description = "Longitudinal stiffness of primary suspension"', "description = 42", "parameter 'K_px'"),
+    ]
+    for k, (old, new, expected) in enumerate(cases):
+        path = _edited(tmp_path, f"bad{k}.toml", old, new)
+        with pytest.raises(SpecError, match=expected) as err:
+            railsim.load_vehicle(aero="none", spec=path)
+        assert "\n" not in str(err.value)
+    good = _edited(tmp_path, "good.toml", K_PX, "K_px = { value = 2.0e7")
+    assert railsim.load_vehicle(aero="none", spec=good).params["K_px"] == 2.0e7
+
+
+def test_a_validated_spec_loads_again_without_sympy(tmp_path, build_cache):
+    """The verdict of a spec's bytes is kept in the cache: the second load in a fresh process imports no SymPy."""
+    import subprocess
+    import sys
+
+    good = _edited(tmp_path, "again.toml", K_PX, "K_px = { value = 2.5e7")
+    code = (
+        "import sys, railsim\n"
+        f"m = railsim.load_vehicle(aero='none', spec={str(good)!r})\n"
+        "print(m.params['K_px'], 'sympy' in sys.modules)\n"
+    )
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True) for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr
+    first, second = (r.stdout.split() for r in runs)
+    assert first == ["25000000.0", "True"]  # checked by the spec reader (SymPy) the first time
+    assert second == ["25000000.0", "False"]  # then recognised by its bytes

@@ -166,9 +166,10 @@ def vehicle_library(spec: str | Path | SpecSource | None = None, verbose: bool =
     descriptions), which loads the shipped library.
     """
     if spec is not None:
-        from modelgen.generated import SpecSource, compile_spec, structure_key
+        from modelgen.generated import SpecSource, compile_spec, structure_key, validate_spec
 
         source = SpecSource.read(spec)
+        validate_spec(source)  # every path: a cached structure does not excuse the spec's numbers
         if structure_key(source) == structure_key(_default_spec()):
             return vehicle_library(verbose=verbose)  # the shipped structure with other numbers: no compile
         return compile_spec(source, verbose=verbose)
