@@ -47,13 +47,31 @@ class GenerateReport:
     name: str
 
 
+def spec_bytes(spec_path: Path) -> bytes:
+    """The bytes of a spec file, read only when it is a regular file of at most :data:`MAX_SPEC_FILE_BYTES`
+    (a FIFO or device would block, a huge file exhaust memory): otherwise the spec reader's one-line error."""
+    import stat
+
+    path = Path(spec_path)
+    try:
+        info = path.stat()
+        if stat.S_ISREG(info.st_mode) and info.st_size <= MAX_SPEC_FILE_BYTES:
+            return path.read_bytes()
+    except OSError:
+        pass
+    from modelgen.spec import load_spec
+
+    load_spec(path)  # raises the SpecError that names the file and the problem
+    raise SpecError(f"{path}: cannot read the spec")
+
+
 def generation_key(spec_path: Path) -> str:
     """What ``generated/`` was made from (recorded in ``BUILD_KEY``): the spec's bytes and the code
     generator (:func:`modelgen.build.generator_digest`)."""
     from modelgen.build import generator_digest
 
     h = hashlib.sha256()
-    h.update(Path(spec_path).read_bytes())
+    h.update(spec_bytes(spec_path))
     generator_digest(h)
     return h.hexdigest()
 
@@ -63,6 +81,10 @@ def generation_key(spec_path: Path) -> str:
 RUNTIME_PARAMETER_FIELDS = ("value", "unit", "description", "source")
 RUNTIME_TABLE_FIELDS = ("x", "y", "x_unit", "y_unit", "description", "source")
 RUNTIME_MODEL_FIELDS = ("title", "description")
+
+
+#: Largest spec file read without SymPy (the spec reader's own limit, :data:`modelgen.spec_types.MAX_SPEC_BYTES`).
+MAX_SPEC_FILE_BYTES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -86,10 +108,15 @@ class SpecSource:
         """
         if isinstance(spec, SpecSource):
             return spec
+        import stat
         import tomllib
 
         path = Path(spec)
         try:
+            if not stat.S_ISREG(path.stat().st_mode):  # a FIFO or device would block the read below
+                raise OSError(f"{path} is not a regular file")
+            if path.stat().st_size > MAX_SPEC_FILE_BYTES:
+                raise ValueError(f"{path} is too large for a spec")
             return cls(path, tomllib.loads(path.read_text(encoding="utf-8")))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
             from modelgen.spec import load_spec
@@ -361,7 +388,7 @@ def _model_name(files) -> str:
 
 
 def _key_text(key: str, files: dict[str, str], fingerprint: str, spec_path: Path) -> str:
-    spec_digest = hashlib.sha256(Path(spec_path).read_bytes()).hexdigest()
+    spec_digest = hashlib.sha256(spec_bytes(spec_path)).hexdigest()
     lines = [
         f"key {key}",
         f"fingerprint {fingerprint}",
@@ -484,10 +511,10 @@ def _generated_problem(out_dir: Path, spec_path: Path) -> tuple[str, str]:
     if spec_name != spec_path.name:
         return f"{out_dir} was generated from {spec_name}, not {spec_path.name}", ""
     try:
-        spec_bytes = spec_path.read_bytes()
-    except OSError as exc:
-        return f"{spec_path} cannot be read ({exc.strerror or exc})", ""
-    if hashlib.sha256(spec_bytes).hexdigest() != spec_digest:
+        spec_data = spec_bytes(spec_path)
+    except SpecError as exc:
+        return str(exc), ""
+    if hashlib.sha256(spec_data).hexdigest() != spec_digest:
         return f"{spec_path} has changed since {out_dir} was generated from it", ""
     changed = kf.changed_file(out_dir)
     return (changed, "") if changed else ("", kf.fingerprint)

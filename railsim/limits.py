@@ -27,8 +27,8 @@ def memory_budget() -> int:
         return DEFAULT_MEMORY_BUDGET
     try:
         value = int(float(text))
-    except ValueError:
-        raise InputError(f"RAILSIM_MEMORY_BUDGET={text!r}: expected a number of bytes") from None
+    except (ValueError, OverflowError):  # not a number, or inf / nan
+        raise InputError(f"RAILSIM_MEMORY_BUDGET={text!r}: expected a finite number of bytes") from None
     if value <= 0:
         raise InputError(f"RAILSIM_MEMORY_BUDGET={text!r}: must be positive")
     return value

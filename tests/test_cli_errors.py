@@ -149,7 +149,7 @@ def test_params_files_are_documented_and_checked(capsys, tmp_path):
     rc, _, err = run_main(capsys, "info", "--params", str(bad))
     assert_one_line_failure(rc, err, EXIT_INPUT, "not a UTF-8 text file")
     rc, _, err = run_main(capsys, "info", "--params", str(tmp_path))
-    assert_one_line_failure(rc, err, EXIT_INPUT, "cannot read")
+    assert_one_line_failure(rc, err, EXIT_INPUT, "not a regular file")
 
 
 # -- the process: closed stdout, SIGINT, SIGTERM ------------------------------------------------------------
@@ -356,3 +356,49 @@ def test_only_the_expected_failures_are_bad_input_and_a_bare_value_error_is_a_bu
     for unknown in (UnknownNameError("no state 'y_w9'"), UnknownModelName("no parameter 'K'")):
         assert isinstance(unknown, KeyError) and str(unknown) == unknown.args[0]  # not quoted as KeyError's are
         assert exit_status(unknown) == 3
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["railsim", "info", "--spec", "{fifo}"],
+        ["railsim", "simulate", "--speed", "100", "--t-end", "0.1", "--params", "{fifo}"],
+        ["modelgen", "check", "{fifo}"],
+        ["modelgen", "build", "{fifo}", "--no-compile", "--out", "{out}"],
+    ],
+    ids=lambda a: " ".join(a[:2]) + (" params" if "--params" in a else ""),
+)
+def test_a_fifo_as_a_spec_or_params_file_is_refused_at_once(tmp_path, argv):
+    """A FIFO blocked every command that read it as a spec or a --params file (issue 22): now one line, exit 3,
+    long before the 60 s bound (a reader that blocked would be killed by it)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    args = [a.format(fifo=fifo, out=tmp_path / "out") for a in argv]
+    exe = Path(sys.executable).parent / args[0]
+    r = subprocess.run([str(exe), *args[1:]], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 3, r.stderr
+    assert r.stderr.count("\n") == 1 and "not a regular file" in r.stderr
+
+
+def test_huge_integers_and_an_infinite_budget_are_bad_input_not_overflow(tmp_path, capsys, monkeypatch):
+    """A 400-digit integer in a --params file, in a spec parameter, and RAILSIM_MEMORY_BUDGET=inf gave an
+    OverflowError (issue 22): each is now one line, exit 3."""
+    from railsim.cli.main import main
+
+    big = tmp_path / "big.toml"
+    big.write_text("K_px = " + "9" * 400 + "\n")
+    assert main(["info", "--params", str(big)]) == 3
+    assert "too large for a finite number" in capsys.readouterr().err
+    spec = tmp_path / "bigspec.toml"
+    text = (Path(__file__).resolve().parents[1] / "modelgen" / "vehicles" / "paper.toml").read_text()
+    spec.write_text(text.replace("K_px = { value = 1.068e7", "K_px = { value = " + "9" * 400, 1))
+    assert main(["info", "--spec", str(spec)]) == 3
+    assert "parameter 'K_px', field 'value': must be a finite number" in capsys.readouterr().err
+    monkeypatch.setenv("RAILSIM_MEMORY_BUDGET", "inf")
+    assert main(["simulate", "--speed", "100", "--t-end", "0.1"]) == 3
+    assert "expected a finite number of bytes" in capsys.readouterr().err

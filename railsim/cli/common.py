@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import stat
 import sys
 import tomllib
 from pathlib import Path
@@ -43,9 +44,20 @@ EPILOG = (
 ParamSources = dict[str, tuple[float, str]]
 
 
+#: Largest ``--params`` file [bytes].
+MAX_PARAMS_BYTES = 1 << 20
+
+
 def _params_file(f: str) -> dict:
     """The NAME = VALUE table of a ``--params`` file (top level, or its one ``[parameters]`` table)."""
     try:
+        info = Path(f).stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise InputError(f"--params {f}: not a regular file (a directory, FIFO or device)")
+        if info.st_size > MAX_PARAMS_BYTES:
+            raise InputError(
+                f"--params {f}: larger than {MAX_PARAMS_BYTES} bytes ({info.st_size}): not a parameter file"
+            )
         data = tomllib.loads(Path(f).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"--params {f}: cannot read ({exc.strerror})") from None
@@ -106,7 +118,11 @@ def parse_param_sources(pairs: list[str] | None, files: list[str] | None) -> Par
                     f"--params {f}: parameter {k!r} must be a number, got {kind} (the file holds NAME = VALUE lines,"
                     " SI units, at the top level or under one [parameters] table)"
                 )
-            put(k, float(v), f"--params {f}")
+            try:
+                number = float(v)
+            except OverflowError:  # an integer of hundreds of digits
+                raise InputError(f"--params {f}: {k} = {str(v)[:20]}...: too large for a finite number") from None
+            put(k, number, f"--params {f}")
     for pair in pairs or []:
         name, sep, value = pair.partition("=")
         if not sep or not name.strip():
