@@ -41,6 +41,10 @@ from modelgen.runtime_functions import CbrtPos, SatEps, table_channel
 from modelgen.spec_types import Element
 from modelgen.system import OutputChannel
 
+#: The inputs of a contact element, each a field naming a parameter or quantity of the spec: a_0 (half the
+#: lateral distance of the contact points), r_0, mu, G, N_0 (the normal load of the table's semi-axes), V.
+CONTACT_INPUTS = ("half_gauge", "rolling_radius", "friction", "shear_modulus", "reference_load", "speed")
+
 
 def _channel(slot: int, name: str, y: sp.Symbol) -> sp.Expr:
     return table_channel(slot, CONTACT_CHANNELS.index(name), 0, name)(y)
@@ -73,9 +77,7 @@ def contact_closure(d, el: Element) -> None:
     g = f["geometry"]
     S = d.symbols
     names = f["inputs"]  # the parameters or quantities the spec names for each input
-    a0, r0, mu, G, N0, V = (
-        S[names[k]] for k in ("half_gauge", "rolling_radius", "friction", "shear_modulus", "reference_load", "speed")
-    )
+    a0, r0, mu, G, N0, V = (S[names[k]] for k in CONTACT_INPUTS)
     body = d.spec.bodies[w]
     c, v = d.coordinates[w], d.rates[w]
     psi = c["psi"]

@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 
 import sympy as sp
 
-from modelgen.contact import contact_closure, contact_geometry, wheel_channels
+from modelgen.contact import CONTACT_INPUTS, contact_closure, contact_geometry, wheel_channels
 from modelgen.kinematics import ROTATION_OF_AXIS, ZERO3, scale, unit
 from modelgen.runtime_functions import pwl_function
 from modelgen.spec_reader import SpecReader, body_ref, brief, kind_of, read_point, shown
@@ -535,14 +535,7 @@ class WheelRailContact(ElementKind):
 
     kind = "wheel_rail_contact"
     #: The inputs the contact reads, by field: what the spec names as each.
-    inputs: ClassVar[tuple[str, ...]] = (
-        "half_gauge",
-        "rolling_radius",
-        "friction",
-        "shear_modulus",
-        "reference_load",
-        "speed",
-    )
+    inputs: ClassVar[tuple[str, ...]] = CONTACT_INPUTS
     fields = ("wheelset", "table", "suffix", *inputs)
     quantities = (
         "wheel load",

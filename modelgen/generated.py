@@ -108,17 +108,13 @@ class SpecSource:
         """
         if isinstance(spec, SpecSource):
             return spec
-        import stat
         import tomllib
 
         path = Path(spec)
+        data = spec_bytes(path)  # a regular file of bounded size, or the spec reader's error
         try:
-            if not stat.S_ISREG(path.stat().st_mode):  # a FIFO or device would block the read below
-                raise OSError(f"{path} is not a regular file")
-            if path.stat().st_size > MAX_SPEC_FILE_BYTES:
-                raise ValueError(f"{path} is too large for a spec")
-            return cls(path, tomllib.loads(path.read_text(encoding="utf-8")))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+            return cls(path, tomllib.loads(data.decode("utf-8")))
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
             from modelgen.spec import load_spec
 
             load_spec(path)  # raises the SpecError that names the file and the problem
@@ -190,28 +186,21 @@ def validate_spec(spec_path: Path | SpecSource) -> None:
     from modelgen.build import cache_root, generator_digest
 
     source = SpecSource.read(spec_path)
-    try:
-        data = source.path.read_bytes()
-    except OSError:
-        data = None
-    marker = None
-    if data is not None:
-        h = hashlib.sha256(b"modelgen-validated-spec\0" + data)
-        generator_digest(h)
-        marker = cache_root() / "validated" / h.hexdigest()
-        if marker.is_file():
-            return
+    h = hashlib.sha256(b"modelgen-validated-spec\0" + spec_bytes(source.path))
+    generator_digest(h)
+    marker = cache_root() / "validated" / h.hexdigest()
+    if marker.is_file():
+        return
     from modelgen.spec import load_spec
 
     load_spec(source.path)
-    if marker is not None:
-        try:
-            marker.parent.mkdir(parents=True, exist_ok=True)
-            tmp = marker.with_name(f".{marker.name}.{os.getpid()}")
-            tmp.write_text(f"{source.path.name}\n")
-            os.replace(tmp, marker)
-        except OSError:
-            pass  # an unwritable cache only means the spec is checked again next time
+    try:
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        tmp = marker.with_name(f".{marker.name}.{os.getpid()}")
+        tmp.write_text(f"{source.path.name}\n")
+        os.replace(tmp, marker)
+    except OSError:
+        pass  # an unwritable cache only means the spec is checked again next time
 
 
 def runtime_values(spec_path: Path | SpecSource) -> dict:
