@@ -9,6 +9,7 @@ state roles (:mod:`railsim.model.state_roles`), never from their names.
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -50,6 +51,24 @@ def _pyplot():
     return plt
 
 
+def _figure_function(build):
+    """Decorate a ``*_figure`` function: the figures it opened are closed when it fails (pyplot keeps every
+    open figure)."""
+
+    @functools.wraps(build)
+    def wrapper(*args, **kwargs):
+        plt = _pyplot()
+        before = set(plt.get_fignums())
+        try:
+            return build(*args, **kwargs)
+        except BaseException:
+            for number in set(plt.get_fignums()) - before:
+                plt.close(number)
+            raise
+
+    return wrapper
+
+
 def plot_contact(geometry, path: str | Path) -> Path:
     """Rolling-radius difference and contact-angle difference versus y, and the contact points.
 
@@ -57,6 +76,12 @@ def plot_contact(geometry, path: str | Path) -> Path:
     the wheelset lateral displacement; (c) where the right wheel touches its
     rail, on the wheel and on the rail, coloured by y.
     """
+    return _save(contact_figure(geometry), _pyplot(), path)
+
+
+@_figure_function
+def contact_figure(geometry):
+    """The figure of :func:`plot_contact`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     g = geometry
     y_mm = 1e3 * g.y
@@ -78,11 +103,15 @@ def plot_contact(geometry, path: str | Path) -> Path:
     axes[2].grid(alpha=0.3)
     fig.colorbar(sc, ax=axes[2], label="y [mm]")
     fig.suptitle(f"Contact geometry {g.description}")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 #: Plot unit and factor from SI of each SI unit.
 _DISPLAY_UNITS = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "m/s": (1e3, "mm/s"), "rad/s": (1e3, "mrad/s")}
+
+#: Resolution of the written figures [dots per inch]; text sizes are checked at it.
+FIGURE_DPI = 110
 
 #: Fewer points than this in a Poincaré section or a stroboscopic map show no structure; the figures say so.
 MIN_MAP_POINTS = 50
@@ -163,6 +192,14 @@ def plot_time_histories(
     zoom : float, optional
         Length of the zoom window [s]; None or 0 for no zoom column.
     """
+    return _save(time_histories_figure(result, names=names, window=window, zoom=zoom), _pyplot(), path)
+
+
+@_figure_function
+def time_histories_figure(
+    result, names=None, window: float | None = None, *, zoom: float | None = 0.5
+):
+    """The figure of :func:`plot_time_histories`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     roles = state_roles(result)
     names = roles.lateral() if names is None else tuple(names)
@@ -207,7 +244,8 @@ def plot_time_histories(
     if window is not None:
         axes[0, -1].set_title(f"phase plot, last {window:g} s", fontsize=9)
     fig.suptitle(_title(result))
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def plot_sections(
@@ -221,6 +259,14 @@ def plot_sections(
     name -> SI unit, e.g. :func:`state_units` of a result); without it the
     values are drawn as given, unlabelled.
     """
+    return _save(sections_figure(points, state_names, pairs, title=title, units=units), _pyplot(), path)
+
+
+@_figure_function
+def sections_figure(
+    points, state_names, pairs, title: str = "", units: dict[str, str] | None = None
+):
+    """The figure of :func:`plot_sections`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     n = len(pairs)
     cols = min(3, n)
@@ -237,12 +283,19 @@ def plot_sections(
     for k in range(n, rows * cols):
         axes[k // cols, k % cols].axis("off")
     fig.suptitle(title or f"{pts.shape[0]} points")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def plot_spectra(results: dict, path: str | Path, name: str = "y_w1", window: float | None = None) -> Path:
     """Amplitude spectra of one DOF on log axes, one curve per labelled result (Fig. 11), in the DOF's plot unit
     (from the first result's model, :func:`state_units`)."""
+    return _save(spectra_figure(results, name=name, window=window), _pyplot(), path)
+
+
+@_figure_function
+def spectra_figure(results: dict, name: str = "y_w1", window: float | None = None):
+    """The figure of :func:`plot_spectra`: laid out, unsaved (its arguments but ``path``)."""
     from railsim.analysis import spectrum
 
     plt = _pyplot()
@@ -257,7 +310,8 @@ def plot_spectra(results: dict, path: str | Path, name: str = "y_w1", window: fl
     ax.set(xlabel="frequency [Hz]", ylabel=ylabel, title=f"Spectrum of {name}")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def _title(result) -> str:
@@ -266,15 +320,101 @@ def _title(result) -> str:
     return ", ".join(p for p in parts if p)
 
 
+#: Least gap between two tick labels of one axis [px at the figure's dpi].
+TICK_GAP_PX = 3.0
+
+
+def _drawn_tick_labels(axis, minor: bool = False) -> list:
+    """The tick labels of ``axis`` that are drawn: visible, with text, their tick inside the view interval."""
+    lo, hi = sorted(axis.get_view_interval())
+    tol = 1e-9 * max(abs(lo), abs(hi), 1.0)
+    out = []
+    for lab in axis.get_ticklabels(minor=minor):
+        x, y = lab.get_position()
+        at = x if axis.axis_name == "x" else y
+        if lab.get_visible() and lab.get_text().strip() and lo - tol <= at <= hi + tol:
+            out.append(lab)
+    return out
+
+
+def _crowded(labels, renderer, axis_name: str) -> bool:
+    """Whether two neighbouring labels (in tick order) come closer than :data:`TICK_GAP_PX` along the axis."""
+    boxes = [lab.get_window_extent(renderer) for lab in labels]
+    boxes.sort(key=lambda b: b.x0 if axis_name == "x" else b.y0)
+    for a, b in zip(boxes, boxes[1:]):
+        if axis_name == "x" and b.x0 - a.x1 < TICK_GAP_PX:
+            return True
+        if axis_name != "x" and b.y0 - a.y1 < TICK_GAP_PX:
+            return True
+    return False
+
+
+def declutter_ticks(fig, rounds: int = 6) -> None:
+    """Thin out tick labels that touch or overlap, axis by axis, until none do (or ``rounds`` passes).
+
+    A linear axis gets a :class:`~matplotlib.ticker.MaxNLocator` with fewer
+    bins than it drew labels and plain numbers (no offset such as
+    ``1e-5+1.74e-1``); a log axis a :class:`~matplotlib.ticker.LogLocator`
+    with fewer decades labelled, and its minor labels are dropped when they
+    crowd. Explicitly placed ticks (a :class:`~matplotlib.ticker.FixedLocator`)
+    are left as they are. The figure is laid out again (tight layout) after
+    every pass that changed a locator.
+    """
+    from matplotlib.ticker import FixedLocator, LogLocator, MaxNLocator, NullFormatter, ScalarFormatter
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            formatter = axis.get_major_formatter()
+            if isinstance(formatter, ScalarFormatter) and axis.get_scale() == "linear":
+                formatter.set_useOffset(False)
+    for _ in range(rounds):
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        changed = False
+        for ax in fig.axes:
+            for axis in (ax.xaxis, ax.yaxis):
+                labels, minor = _drawn_tick_labels(axis), _drawn_tick_labels(axis, minor=True)
+                if minor and _crowded(labels + minor, renderer, axis.axis_name):
+                    axis.set_minor_formatter(NullFormatter())
+                    changed = True
+                    continue
+                if len(labels) < 3 or not _crowded(labels, renderer, axis.axis_name):
+                    continue
+                locator = axis.get_major_locator()
+                if isinstance(locator, FixedLocator):
+                    continue
+                n = max(2, len(labels) // 2 + 1)
+                if isinstance(locator, LogLocator):
+                    axis.set_major_locator(LogLocator(base=10.0, numticks=n))
+                else:
+                    axis.set_major_locator(MaxNLocator(nbins=n - 1, steps=[1, 2, 2.5, 5, 10]))
+                changed = True
+        if not changed:
+            return
+        fig.tight_layout()
+
+
+def _finish(fig) -> None:
+    """Lay ``fig`` out (tight layout, then tick labels thinned where they crowd, :func:`declutter_ticks`)."""
+    fig.set_dpi(FIGURE_DPI)
+    fig.tight_layout()
+    declutter_ticks(fig)
+    fig._railsim_finished = True
+
+
 def _save(fig, plt, path: str | Path) -> Path:
-    """Write the figure atomically (a temporary file in the target's directory, renamed) and close it."""
+    """Write the figure atomically (a temporary file in the target's directory, renamed) and close it.
+
+    A figure not laid out by its ``*_figure`` function is laid out first (:func:`_finish`).
+    """
     from railsim.atomic import atomic_write
 
-    fig.tight_layout()
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
     try:
-        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt))
+        if not getattr(fig, "_railsim_finished", False):
+            _finish(fig)
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=FIGURE_DPI, format=fmt))
     finally:
         plt.close(fig)
     return path
@@ -307,6 +447,12 @@ def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) 
     max_modes : int
         Most tracked modes drawn.
     """
+    return _save(stability_figure(sweep, critical=critical, max_modes=max_modes), _pyplot(), path)
+
+
+@_figure_function
+def stability_figure(sweep, critical=None, max_modes: int = 12):
+    """The figure of :func:`plot_stability`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     modes = least_damped_modes(sweep, max_modes)
     colours = distinct_colours(len(modes))
@@ -357,7 +503,8 @@ def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) 
         title="tracked modes: dominant DOFs (frequency where least damped)",
     )
     fig.suptitle(f"Linear stability versus speed{sweep_note(sweep)}")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def sweep_note(sweep) -> str:
@@ -569,6 +716,15 @@ def plot_bifurcation(
     message : str, optional
         Written across the panels, e.g. why there are no curves (no figure is empty without a word).
     """
+    fig = bifurcation_figure(curves, states=states, equilibrium=equilibrium, marks=marks, title=title, message=message)
+    return _save(fig, _pyplot(), path)
+
+
+@_figure_function
+def bifurcation_figure(
+    curves, *, states, equilibrium=None, marks=(), title: str = "", message: str | None = None
+):
+    """The figure of :func:`plot_bifurcation`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     si = state_roles(states).units
     panels = bifurcation_panels(states)
@@ -612,7 +768,8 @@ def plot_bifurcation(
     axes[0].plot([], [], "ko", mfc="none", ms=3.5, label="simulation")
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title or "Hunting amplitudes versus speed")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def plot_combination_spectrum(t, signal, peaks, path: str | Path, *, title: str = "", reference=None) -> Path:
@@ -630,6 +787,12 @@ def plot_combination_spectrum(t, signal, peaks, path: str | Path, *, title: str 
     reference : (t, signal, label), optional
         A second spectrum drawn in grey, e.g. the steady-load case.
     """
+    return _save(combination_spectrum_figure(t, signal, peaks, title=title, reference=reference), _pyplot(), path)
+
+
+@_figure_function
+def combination_spectrum_figure(t, signal, peaks, *, title: str = "", reference=None):
+    """The figure of :func:`plot_combination_spectrum`: laid out, unsaved (its arguments but ``path``)."""
     from railsim.analysis import spectrum
 
     plt = _pyplot()
@@ -671,7 +834,8 @@ def plot_combination_spectrum(t, signal, peaks, path: str | Path, *, title: str 
     ax.grid(alpha=0.3, which="both")
     if reference is not None:
         ax.legend(fontsize=8, loc="center left")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 #: Colours of the vibration forms whose label ends in these names (the paper's Figs. 17–20: f_s red, f_u black,
@@ -742,6 +906,28 @@ def plot_vibration_forms(
         Add a panel per group enlarged this many times about the origin
         (the paper's Fig. 19b and d: 10 and 5).
     """
+    fig = vibration_forms_figure(
+        forms,
+        title=title,
+        reference_translation=reference_translation,
+        reference_rotation=reference_rotation,
+        reference_phase=reference_phase,
+        zoom=zoom,
+    )
+    return _save(fig, _pyplot(), path)
+
+
+@_figure_function
+def vibration_forms_figure(
+    forms: dict,
+    *,
+    title: str = "",
+    reference_translation: str = "y_w1",
+    reference_rotation: str = "psi_w1",
+    reference_phase: str = "y_w1",
+    zoom: float | None = None,
+):
+    """The figure of :func:`plot_vibration_forms`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     ready = _plot_ready_forms(forms, reference_translation, reference_rotation, reference_phase)
     groups = [("translational DOFs", False), ("rotational DOFs", True)]
@@ -784,7 +970,8 @@ def plot_vibration_forms(
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
     fig.suptitle(title or "Vibration forms (vector diagrams)")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def plot_normalised_forms(forms: dict, path: str | Path, *, title: str = "") -> Path:
@@ -806,6 +993,12 @@ def plot_normalised_forms(forms: dict, path: str | Path, *, title: str = "") -> 
     path : path
         The PNG to write.
     """
+    return _save(normalised_forms_figure(forms, title=title), _pyplot(), path)
+
+
+@_figure_function
+def normalised_forms_figure(forms: dict, *, title: str = ""):
+    """The figure of :func:`plot_normalised_forms`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     ready = {k: (f if f.normalisation is not None else f.normalised()) for k, f in forms.items()}
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), gridspec_kw={"width_ratios": [7, 10]})
@@ -830,7 +1023,8 @@ def plot_normalised_forms(forms: dict, path: str | Path, *, title: str = "") -> 
         h2, l2 = twin.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, fontsize=6, loc="upper right")
     fig.suptitle(title or "Normalised vibration forms")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def body_sections(states) -> tuple[tuple[str, str], ...]:
@@ -887,6 +1081,14 @@ def plot_body_sections(
         First sample time [s]; by default the middle of the run (the first
         half is taken as transient).
     """
+    return _save(body_sections_figure(result, period, t_start=t_start, title=title), _pyplot(), path)
+
+
+@_figure_function
+def body_sections_figure(
+    result, period: float, *, t_start: float | None = None, title: str = ""
+):
+    """The figure of :func:`plot_body_sections`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     if t_start is None:
         t_start = result.t[0] + 0.5 * (result.t[-1] - result.t[0])
@@ -916,7 +1118,8 @@ def plot_body_sections(
     fig.suptitle(
         title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s){short_note(ts.size)}"
     )
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def short_note(n: int, minimum: int = MIN_MAP_POINTS) -> str:
@@ -941,6 +1144,12 @@ def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: st
         Reference exponents [1/s] (e.g. the equation-based spectrum), drawn
         as labelled horizontal lines in the colour of the same exponent.
     """
+    return _save(lyapunov_convergence_figure(lengths, estimates, title=title, reference=reference), _pyplot(), path)
+
+
+@_figure_function
+def lyapunov_convergence_figure(lengths, estimates, *, title: str = "", reference=None):
+    """The figure of :func:`plot_lyapunov_convergence`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     lengths = np.asarray(lengths, dtype=float)
     est = np.asarray(estimates, dtype=float).reshape(lengths.size, -1)
@@ -958,7 +1167,8 @@ def plot_lyapunov_convergence(lengths, estimates, path: str | Path, *, title: st
     ax.set_title(title or "Lyapunov exponents from the time series versus its length")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
 
 
 def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, states, marks=(), title: str = "") -> Path:
@@ -980,6 +1190,12 @@ def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, states, marks
     marks : sequence of (speed [m/s], label)
         Vertical lines.
     """
+    return _save(stroboscopic_speeds_figure(speeds, strobes, states=states, marks=marks, title=title), _pyplot(), path)
+
+
+@_figure_function
+def stroboscopic_speeds_figure(speeds, strobes, *, states, marks=(), title: str = ""):
+    """The figure of :func:`plot_stroboscopic_speeds`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     roles = state_roles(states)
     lateral, si = roles.lateral(), roles.units
@@ -1008,4 +1224,5 @@ def plot_stroboscopic_speeds(speeds, strobes, path: str | Path, *, states, marks
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title or "Stroboscopic samples versus speed")
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig

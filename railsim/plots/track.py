@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from railsim.errors import InputError
-from railsim.plots.figures import _pyplot, _save
+from railsim.plots.figures import _figure_function, _finish, _pyplot, _save
 from railsim.track.record import TrackIrregularity
 from railsim.track.spectra import CHANNELS, TrackSpectrum, spectrum_by_name
 
-__all__ = ["plot_track", "MAX_DRAWN_POINTS"]
+__all__ = ["plot_track", "track_figure", "MAX_DRAWN_POINTS"]
 
 #: Longest trace drawn against distance; longer records are drawn every k-th sample (the title says so).
 MAX_DRAWN_POINTS = 20_000
@@ -81,6 +81,18 @@ def plot_track(
     Path
         ``path``, written atomically.
     """
+    return _save(track_figure(track, spectrum=spectrum, segment_m=segment_m, title=title), _pyplot(), path)
+
+
+@_figure_function
+def track_figure(
+    track: TrackIrregularity,
+    *,
+    spectrum: TrackSpectrum | str | None = None,
+    segment_m: float | None = None,
+    title: str | None = None,
+):
+    """The figure of :func:`plot_track`: laid out, unsaved (its arguments but ``path``)."""
     if not isinstance(track, TrackIrregularity):
         raise InputError(f"plot_track: expected a TrackIrregularity, got {type(track).__name__}")
     target = _target(track, spectrum)
@@ -117,4 +129,5 @@ def plot_track(
     if stride > 1:
         head += f" (every {stride}th sample drawn)"
     fig.suptitle(head)
-    return _save(fig, plt, path)
+    _finish(fig)
+    return fig
