@@ -72,6 +72,15 @@ TRACK_VARIABLES = {
 #: The description of the ideal track (``attrs["track"]`` of a run on it; such a run stores no table).
 IDEAL_TRACK = TrackTable.ideal().description
 
+#: The parameter that is the vehicle's speed [m/s] (DESIGN §4).
+SPEED_PARAM = "V"
+#: The file attribute listing the states in state order (names separated by single spaces).
+STATE_NAMES_ATTR = "state_names"
+#: File attributes made from the rest when a result is saved, not carried into ``attrs`` when it is loaded.
+DERIVED_ATTRS = ("title", "status", "partial", "message", "method", "wall_s", "model_hash", "bodies", STATE_NAMES_ATTR)
+#: The prefix of the parameter attributes of files written before railsim stored parameters as variables.
+OLD_PARAM_PREFIX = "param_"
+
 #: The first bytes of an HDF5 (NetCDF-4) file and of a NetCDF-3 file.
 HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 NETCDF3_MAGIC = b"CDF"
@@ -144,6 +153,14 @@ class SimulationResult:
         The track irregularities the run was on (:mod:`railsim.model.track_input`),
         stored in the file and read back from it; None on the ideal track
         and for files written before railsim stored the table.
+    state_descriptions : list of str
+        What each state is (``lateral displacement of wheelset 1``), as read
+        from a file; empty: described from the model or the roles when saved
+        (:meth:`describe_states`).
+    param_info : dict of str to dict
+        Per parameter its ``unit``, ``description`` and ``source``, as read
+        from a file; empty: taken from the model when saved (files written
+        before railsim stored them hold the values only).
     """
 
     t: np.ndarray
@@ -168,6 +185,8 @@ class SimulationResult:
     model: object = field(default=None, repr=False, compare=False)
     roles: StateRoles | None = field(default=None, repr=False, compare=False)
     track: TrackTable | None = field(default=None, repr=False, compare=False)
+    state_descriptions: list[str] = field(default_factory=list)
+    param_info: dict[str, dict] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -371,21 +390,98 @@ class SimulationResult:
         return out
 
     # -- storage -------------------------------------------------------------
+    def describe_states(self) -> list[str]:
+        """What each state is, in state order, e.g. ``lateral displacement of wheelset 1`` (its ``long_name``).
+
+        The descriptions read from a file when there are some; otherwise made
+        from the roles the model declares (kind, body, DOF; the body's label
+        from the model's metadata), ``state <name>`` for a state without a
+        declared role (:func:`modelgen.build_ode`).
+        """
+        if len(self.state_descriptions) == len(self.state_names):
+            return list(self.state_descriptions)
+        roles = self._roles()
+        meta = getattr(self.model, "metadata", None)
+        bodies = meta.get("bodies", ()) if isinstance(meta, dict) else ()
+        labels = {str(b.get("name")): str(b.get("label") or "") for b in bodies if isinstance(b, dict)}
+        if roles is None:
+            return [f"state {n}" for n in self.state_names]
+        return [_state_description(info, labels, roles.body_kinds) for info in roles.info]
+
+    def parameter_table(self) -> list[dict]:
+        """The parameters of the run: per parameter ``name``, ``value`` [SI], ``unit``, ``description``, ``source``.
+
+        Units, descriptions and sources are the file's (:attr:`param_info`)
+        or the model's (``model.parameter_info``); "" where neither says.
+        The speed ``V`` [m/s] is described with its value in km/h (the
+        spec's description names the default speed).
+        """
+        known = self.param_info or getattr(self.model, "parameter_info", None) or {}
+        rows = []
+        for name, value in self.params.items():
+            info = known.get(name, {}) if isinstance(known, dict) else {}
+            row = {
+                "name": str(name),
+                "value": float(value),
+                "unit": str(info.get("unit", "")),
+                "description": str(info.get("description", "")),
+                "source": str(info.get("source", "")),
+            }
+            if name == SPEED_PARAM and row["unit"] in ("m/s", ""):
+                row["unit"] = "m/s"
+                row["description"] = f"vehicle speed, {_kmh(row['value'])} km/h"
+            rows.append(row)
+        return rows
+
     def to_xarray(self, *, outputs: bool = False, precision: str = "float64"):
-        """An :class:`xarray.Dataset`: one variable per state over ``time`` (each stored once, with units).
+        """An :class:`xarray.Dataset` of the run (the layout of a result file).
 
         Parameters
         ----------
         outputs : bool
             Also store the output channels (computed now when needed).
         precision : {"float64", "float32"}
-            Storage type of the states and outputs (time and the track table stay float64).
+            Storage type of the states and outputs (time, parameters and the track table stay float64).
 
-        The track table (``track``, when there is one) is stored as the
-        coordinate ``track_distance`` [m] (with the grid's first point
-        ``grid_start_m`` and spacing ``spacing_m`` as attributes, so that the
-        grid is read back exactly) and the variables ``alignment``,
-        ``level``, ``cross_level`` over it (``kind = "track"``).
+        Returns
+        -------
+        xarray.Dataset
+            Tidy: every time series is a variable over ``time`` [s] only, so
+            that ``to_dataframe()`` gives one row per output time.
+
+            - one variable per state (in state order, also listed in the file
+              attribute ``state_names``) with ``units`` (SI), ``long_name``
+              (:meth:`describe_states`), ``kind = "state"`` and its role
+              (``state_kind``, ``body``, ``dof``, ``spin``);
+            - with ``outputs``, one variable per output channel with
+              ``units``, ``long_name``, ``kind = "output"`` and what it is
+              (``quantity``, ``body``, ``side``, ``element``);
+            - one 0-d float64 variable per parameter, named by it, with
+              ``units``, ``long_name``, ``source`` and ``kind = "parameter"``
+              (the speed ``V`` [m/s] with ``speed_kmh``); ``to_dataframe()``
+              shows them as constant columns;
+            - file attributes: ``status``, ``message``, ``method``,
+              ``wall_s``, ``model_hash``, ``title`` (speed, aerodynamics,
+              contact and track in one line), ``aero``, ``contact``,
+              ``track``, versions.
+
+            Tables over other dimensions, only when the run has them: the
+            track table (``track``) as the coordinate ``track_distance`` [m]
+            (with the grid's first point ``grid_start_m`` and spacing
+            ``spacing_m`` as attributes, so that the grid is read back
+            exactly) and the variables ``alignment``, ``level``,
+            ``cross_level``, ``curvature``, ``cant`` over it
+            (``kind = "track"``); located events as ``event_t`` [s],
+            ``event_index`` and ``event_x`` over ``event`` (and ``state``).
+            Select the time series of such a file with
+            :func:`railsim.running.export.time_series` (or ``railsim export``).
+
+        Raises
+        ------
+        InputError
+            A precision other than float64/float32; two of the states,
+            outputs, parameters and track channels with one name; a state
+            name with white space (the names are listed in one attribute).
         """
         import xarray as xr
 
@@ -393,10 +489,18 @@ class SimulationResult:
             raise InputError(f"precision must be float64 or float32, got {precision!r}")
         dtype = np.dtype(precision)
         units = self.state_units if len(self.state_units) == len(self.state_names) else [""] * len(self.state_names)
-        coords = {"time": ("time", self.t, {"units": "s"}), "state": ("state", list(self.state_names))}
+        bad = [n for n in self.state_names if not n or n != "".join(n.split())]
+        if bad:
+            raise InputError(f"state name {bad[0]!r}: a state name cannot be empty or hold white space")
+        coords = {"time": ("time", self.t, {"units": "s", "long_name": "time", "kind": "time"})}
         roles = self._roles()
+        descriptions = self.describe_states()
         data = {
-            name: (("time",), self.x[:, k].astype(dtype), {"units": units[k], "kind": "state", **_role_attrs(roles, k)})
+            name: (
+                ("time",),
+                self.x[:, k].astype(dtype),
+                {"units": units[k], "long_name": descriptions[k], "kind": "state", **_role_attrs(roles, k)},
+            )
             for k, name in enumerate(self.state_names)
         }
         if outputs:
@@ -407,6 +511,7 @@ class SimulationResult:
                 attrs = {"units": self.output_units[j], "long_name": self.output_descriptions[j], "kind": "output"}
                 if info is not None:  # what the channel is, as the model says (railsim.model.output_channels)
                     attrs.update({k: str(info[j].get(k, "")) for k in ROLE_FIELDS})
+                _refuse_clash(data, name, "an output")
                 data[name] = (("time",), self.y[:, j].astype(dtype), attrs)
         if self.track is not None:
             clash = [c for c in TABLE_CHANNELS if c in data]
@@ -416,23 +521,42 @@ class SimulationResult:
             data.update(track_data)
         if self.event_t.size:
             coords["event"] = ("event", np.arange(self.event_t.size))
-            data["event_t"] = (("event",), self.event_t, {"units": "s"})
-            data["event_x"] = (("event", "state"), self.event_x)
+            data["event_t"] = (("event",), self.event_t, {"units": "s", "long_name": "time of the located event"})
+            data["event_x"] = (("event", "state"), self.event_x, {"long_name": "states at the event (state_names)"})
             if self.event_index.size == self.event_t.size:
                 ev_attrs = {"long_name": "index into the events of the run"}
                 data["event_index"] = (("event",), self.event_index.astype(np.int32), ev_attrs)
+        for row in self.parameter_table():
+            _refuse_clash({**data, **coords}, row["name"], "a parameter")
+            attrs = {"units": row["unit"], "long_name": row["description"], "source": row["source"]}
+            if row["name"] == SPEED_PARAM and row["unit"] == "m/s":
+                attrs["speed_kmh"] = row["value"] * 3.6
+            data[row["name"]] = ((), np.float64(row["value"]), {**attrs, "kind": "parameter"})
         attrs = {
+            "title": self.title(),
             "status": self.status,
             "partial": int(self.partial),
             "message": self.message,
             "method": self.method,
             "wall_s": self.wall_s,
             "model_hash": self.model_hash,
+            "state_names": " ".join(self.state_names),
             **({"bodies": json.dumps(roles.bodies_metadata())} if roles is not None else {}),
-            **{f"param_{k}": float(v) for k, v in self.params.items()},
-            **{k: v for k, v in self.attrs.items() if isinstance(v, str | int | float)},
+            **{k: v for k, v in self.attrs.items() if isinstance(v, str | int | float) and k not in DERIVED_ATTRS},
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def title(self) -> str:
+        """The run in one line: speed, aerodynamics, contact, track and how it ended (the file's ``title``)."""
+        parts = []
+        if SPEED_PARAM in self.params:
+            v = float(self.params[SPEED_PARAM])
+            parts.append(f"{_kmh(v)} km/h (V = {v:.6g} m/s)")
+        for key, label in (("aero", "aero"), ("contact", "contact"), ("track", "track")):
+            if key in self.attrs:
+                parts.append(f"{label} {self.attrs[key]}")
+        parts.append(f"{self.method}, status {self.status}")
+        return "railsim run: " + ", ".join(parts)
 
     def _roles(self) -> StateRoles | None:
         """The roles of this result's states (its model's, or those read from its file), None when unknown."""
@@ -519,8 +643,9 @@ class SimulationResult:
                 f"{shown}: not a railsim result (a NetCDF file without the attributes {', '.join(missing)}): "
                 "give a file written by railsim simulate --out"
             )
-        if missing or "state" not in ds.variables or "time" not in ds.variables:
-            what = f"the attribute {', '.join(missing)}" if missing else "the state or time variable"
+        names_known = STATE_NAMES_ATTR in ds.attrs or "state" in ds.variables  # new layout, or before issue 25
+        if missing or not names_known or "time" not in ds.variables:
+            what = f"the attribute {', '.join(missing)}" if missing else "the state names or the time variable"
             raise ResultFileError(f"{shown}: a railsim result without {what}: damaged; compute the run again")
         stored = ds.attrs.get(CHECKSUM_ATTR)
         if stored is None:
@@ -542,18 +667,36 @@ class SimulationResult:
 
     @classmethod
     def _from_dataset(cls, ds) -> SimulationResult:
-        """The result stored in a loaded Dataset (its structure checked here; ValueError when it is wrong)."""
+        """The result stored in a loaded Dataset (its structure checked here; ValueError when it is wrong).
+
+        Reads the layout of :meth:`to_xarray` and the one before it (files
+        written before issue 25: the state names as a coordinate ``state``,
+        the parameters as file attributes ``param_<name>`` without units).
+        """
         attrs = dict(ds.attrs)
-        params = {k[6:]: float(v) for k, v in attrs.items() if k.startswith("param_")}
-        extra = {
-            k: v
-            for k, v in attrs.items()
-            if not k.startswith("param_")
-            and k not in ("status", "partial", "message", "method", "wall_s", "model_hash", "bodies", CHECKSUM_ATTR)
+        if ds["time"].dims != ("time",):
+            raise ValueError("time must be a one-dimensional coordinate")
+        param_vars = [str(n) for n in ds.data_vars if ds[n].attrs.get("kind") == "parameter"]
+        old_params = {k: v for k, v in attrs.items() if k.startswith(OLD_PARAM_PREFIX)}
+        if STATE_NAMES_ATTR in attrs:
+            names = str(attrs[STATE_NAMES_ATTR]).split()
+        else:  # written before issue 25
+            if ds["state"].dims != ("state",):
+                raise ValueError("state must be a one-dimensional coordinate")
+            names = [str(s) for s in ds["state"].values]
+        for n in param_vars:
+            if ds[n].dims != () or ds[n].dtype.kind != "f":
+                raise ValueError(f"parameter {n} is not a floating-point scalar")
+        params = {n: float(ds[n].values) for n in param_vars}
+        params.update({k[len(OLD_PARAM_PREFIX) :]: float(v) for k, v in old_params.items() if not param_vars})
+        param_info = {
+            n: {
+                k: str(ds[n].attrs.get(a, ""))
+                for k, a in (("unit", "units"), ("description", "long_name"), ("source", "source"))
+            }
+            for n in param_vars
         }
-        if ds["time"].dims != ("time",) or ds["state"].dims != ("state",):
-            raise ValueError("time and state must be one-dimensional coordinates")
-        names = [str(s) for s in ds["state"].values]
+        extra = {k: v for k, v in attrs.items() if k not in old_params and k not in (*DERIVED_ATTRS, CHECKSUM_ATTR)}
         out_names = [n for n in ds.data_vars if ds[n].attrs.get("kind") == "output"]
         for n in [*names, *out_names]:
             if n not in ds.data_vars or ds[n].dims != ("time",) or ds[n].dtype.kind != "f":
@@ -562,6 +705,8 @@ class SimulationResult:
                 raise ValueError(f"{n} is a track channel, not a state")
         if not names:
             raise ValueError("no states")
+        if len(set(names)) != len(names):
+            raise ValueError("a state is listed twice")
         x = np.column_stack([ds[n].values.astype(float) for n in names])
         has_events = "event_t" in ds
         event_x = ds["event_x"].values.astype(float) if has_events else np.zeros((0, len(names)))
@@ -583,6 +728,10 @@ class SimulationResult:
             event_x=event_x,
             event_index=event_index,
             state_units=[str(ds[n].attrs.get("units", "")) for n in names],
+            state_descriptions=[str(ds[n].attrs["long_name"]) for n in names]
+            if all("long_name" in ds[n].attrs for n in names)
+            else [],
+            param_info=param_info,
             output_names=[str(n) for n in out_names],
             output_units=[str(ds[n].attrs.get("units", "")) for n in out_names],
             output_descriptions=[str(ds[n].attrs.get("long_name", "")) for n in out_names],
@@ -822,3 +971,43 @@ def _refined_extreme(y: np.ndarray) -> float:
         if curv < 0.0:
             return b - 0.125 * (c - a) ** 2 / curv
     return float(y[k])
+
+
+#: What a coordinate of a body is (its DOF) and what its rate is, by the DOF's name (modelgen's coordinates).
+DOF_WORDS = {
+    "x": ("longitudinal displacement", "longitudinal velocity"),
+    "y": ("lateral displacement", "lateral velocity"),
+    "z": ("vertical displacement", "vertical velocity"),
+    "phi": ("roll angle", "roll rate"),
+    "beta": ("pitch angle", "pitch rate"),
+    "psi": ("yaw angle", "yaw rate"),
+}
+
+
+def _state_description(info: dict, labels: dict[str, str], body_kinds: dict[str, str]) -> str:
+    """The ``long_name`` of a state from its role: ``lateral displacement of wheelset 1``, ``yaw rate of car body``.
+
+    ``labels``: the bodies' labels from the model's metadata (none for a loaded result: then the body's kind and
+    name, ``wheelset w1``); a spin DOF is the body's spin (rotation about the axle).
+    """
+    name, kind, body, dof = info["name"], info["kind"], info.get("body", ""), info.get("dof", "")
+    label = labels.get(body) or " ".join(w for w in (body_kinds.get(body, "").replace("_", " "), body) if w)
+    if kind in ("position", "velocity") and dof in DOF_WORDS:
+        word = DOF_WORDS[dof][kind == "velocity"]
+        if info.get("spin"):
+            word = {"position": "spin (pitch) angle", "velocity": "spin (pitch) rate"}[kind]
+        return f"{word} of {label}" if label else word
+    if kind == "internal":
+        return f"internal displacement of element {dof}" if dof else f"internal state {name}"
+    return f"state {name}"
+
+
+def _kmh(v: float) -> str:
+    """A speed ``v`` [m/s] in km/h as printed in descriptions (6 significant digits: 83.3333 m/s -> ``300``)."""
+    return f"{v * 3.6:.6g}"
+
+
+def _refuse_clash(data: dict, name: str, what: str) -> None:
+    """InputError when ``name`` (of ``what``, e.g. "a parameter") is already a variable of the Dataset ``data``."""
+    if name in data:
+        raise InputError(f"the result has {what} named {name!r} and another variable of that name")
