@@ -63,7 +63,8 @@ def cmd_study(args) -> int:
         vehicle_spec = str(Path(args.spec).resolve()) if args.spec else None
         model = railsim.load_vehicle(aero="none", **({"spec": vehicle_spec} if vehicle_spec else {}))
         units = {k: model.parameter_info.get(k, {}).get("unit", "") for k in model.param_names}
-        spec = load_study(path, known_params=units)  # every name and value checked before any case runs
+        signals = ["t", *model.state_names, *model.output_names]  # what an expression response may use
+        spec = load_study(path, known_params=units, known_signals=signals)  # every name and value checked first
         _override_vehicle(spec, args, units, vehicle_spec, read_profiles=True)
         if args.workers is not None and args.workers < 1:
             raise UsageError(f"--workers must be at least 1, got {args.workers}")
@@ -140,9 +141,13 @@ def _override_vehicle(
         if name not in known:
             raise UsageError(f"{source}: {unknown_parameter(name, known)}")
         if name == SPEED:
+            how = (
+                f"runs at the speed_kmh of its table in {spec.source}"
+                if spec.response_spec.info.simulated
+                else f"searches the speed itself (set its range in [study.options] of {spec.source})"
+            )
             raise UsageError(
-                f"{source}: the speed {SPEED} cannot be fixed in a study: its response ({spec.response}) searches "
-                f"the speed itself (set its range in [study.options] of {spec.source})"
+                f"{source}: the speed {SPEED} cannot be fixed in a study: its response ({spec.response}) {how}"
             )
         if name in factors:
             raise UsageError(f"{source}: {name} is a factor of the study {spec.source}; a factor's levels set it")

@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from railsim.errors import InputError
 from railsim.studies.responses import run_case
 from railsim.studies.spec import StudyError, StudySpec, check_study
 from railsim.studies.store import StudyStore
@@ -59,7 +60,7 @@ class _Progress:
         left = self.total - self.done
         eta = elapsed / self.computed * left if self.computed else float("nan")
         status = "ok" if record["status"] == "ok" else f"FAILED ({record['error']})"
-        value = f"{record['response']:.1f} {record.get('unit', '')}" if record["response"] is not None else "-"
+        value = f"{record['response']:.4g} {record.get('unit', '')}" if record["response"] is not None else "-"
         sys.stderr.write(
             f"study: {self.done}/{self.total} cases done, case {record['case']}: {value} {status}; "
             f"ETA {_duration(eta)}\n"
@@ -142,6 +143,29 @@ def _dask(study: dict, cases: list[dict], client):
         yield f.result()
 
 
+def check_expression_names(spec: StudySpec) -> None:
+    """Refuse an expression response that names a signal the study's vehicle does not have, before any case runs.
+
+    The vehicle is loaded here as the workers load it (:mod:`railsim.studies.responses`); its
+    output channels, states, ``t`` and parameters are the names an expression may use.
+    """
+    if spec.response != "expression":
+        return
+    from railsim.studies.expressions import SignalExpression
+    from railsim.studies.responses import _vehicle
+
+    model = _vehicle(spec.aero, spec.contact, spec.track, spec.vehicle_spec)
+    try:
+        SignalExpression.parse(
+            spec.response_spec.fields["expr"],
+            series=["t", *model.state_names, *model.output_names],
+            scalars=model.param_names,
+            where=f"{spec.source or '<study>'}: [study] response expr",
+        )
+    except InputError as exc:
+        raise StudyError(str(exc)) from None
+
+
 def run_study(
     spec: StudySpec,
     out: str | Path,
@@ -179,6 +203,7 @@ def run_study(
     if workers is not None and workers < 1:
         raise StudyError(f"workers must be at least 1, got {workers}")
     check_study(spec)  # a study no case could run is refused before anything is written
+    check_expression_names(spec)
     client, own_client = _dask_client(scheduler) if scheduler is not None else (None, False)
     try:
         return _run(spec, out, workers, scheduler, client, retry_failed, only, progress)

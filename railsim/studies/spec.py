@@ -6,6 +6,10 @@ In: a study file (or the paper's, :data:`PAPER_L25`)::
     name = "paper L25"                        # optional
     design = "L25"                             # an orthogonal array L{p²}, or "full"
     response = "unsteady_critical_speed"       # | "nonlinear_critical_speed" | "linear_critical_speed"
+    # or a scalar of one run (railsim.studies.responses.KINDS), a table:
+    # response = { kind = "yq_max", speed_kmh = 300, track = "german-low", track_seed = 1, t_end = 20 }
+    # response = { kind = "expression", expr = "max(abs(Y_L1))/mean(Q_L1)", unit = "1", best = "min",
+    #              speed_kmh = 300, t_end = 2 }
     aero = "unsteady"                          # none | steady | unsteady
     contact = "S1002/60E1"                     # any --contact name (optional)
     [study.options]                            # optional, per response (see railsim.studies.responses)
@@ -26,6 +30,7 @@ speed range or design size.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import math
@@ -39,13 +44,20 @@ from railsim.errors import InputError, UnknownNameError, unknown_parameter
 from railsim.model.parameters import MAX_SPEED, check_parameter
 from railsim.studies.analysis import Factor
 from railsim.studies.design import count_cases
-from railsim.studies.responses import OPTIONS
-from railsim.units import kmh
+from railsim.studies.responses import (
+    BEST,
+    CRITICAL_SPEEDS,
+    EXPRESSION_REQUIRED,
+    KINDS,
+    OPTIONS,
+    ResponseSpec,
+)
+from railsim.units import from_kmh, kmh
 
 #: The paper's study (Sect. 3.5, Tables 3–4), shipped with the package.
 PAPER_L25 = Path(__file__).with_name("paper_l25.toml")
 
-RESPONSES = ("unsteady_critical_speed", "nonlinear_critical_speed", "linear_critical_speed")
+RESPONSES = tuple(KINDS)
 AERO = ("none", "steady", "unsteady")
 #: The tables of a study file, the fields of its [study] and of each [[factor]].
 TOP_LEVEL = ("study", "parameters", "factor")
@@ -102,6 +114,13 @@ class StudySpec:
     source: str = ""
     track: dict[str, float] | None = None  # inclination [-], gauge and flange_back_spacing [m]; None: the default
     vehicle_spec: str | None = None  # a modelgen spec to build instead of the paper's vehicle
+    #: The fields of a run response's table (speed, track, ..., with their defaults); None for a critical speed.
+    response_fields: dict | None = None
+
+    @property
+    def response_spec(self) -> ResponseSpec:
+        """The response: kind, name, unit, what "best" means and its fields (or options)."""
+        return ResponseSpec(self.response, dict(self.response_fields or self.options))
 
     def as_dict(self) -> dict:
         """The study's content (what the fingerprint covers; ``source`` and ``name`` excluded).
@@ -111,7 +130,7 @@ class StudySpec:
         """
         out = {
             "design": self.design,
-            "response": self.response,
+            "response": self.response_spec.study_value(),
             "aero": self.aero,
             "contact": self.contact,
             "parameters": dict(sorted(self.parameters.items())),
@@ -173,7 +192,7 @@ def _unknown(keys, valid, where: str, what: str = "field") -> None:
         raise UnknownStudyNameError(f"{where} {unknown[0]}: unknown {what} (valid: {', '.join(valid)})")
 
 
-def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> StudySpec:
+def parse_study(data: dict, source: str = "<study>", *, known_params=None, known_signals=None) -> StudySpec:
     """A :class:`StudySpec` from the parsed TOML ``data``, checked by :func:`check_study` before any case runs.
 
     Parameters
@@ -185,7 +204,12 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> St
     known_params : collection of str, or mapping of str to str, optional
         The vehicle's parameter names, or names to units (``"kg"``, ``"N/m"``):
         every name is checked, and with units every value too
-        (:func:`railsim.model.parameters.check_parameter`).
+        (:func:`railsim.model.parameters.check_parameter`); with units, a
+        factor without its own ``unit`` takes the parameter's.
+    known_signals : collection of str, optional
+        The time series a run holds (output channels, states, ``t``): every
+        name of an expression response is checked against them (and
+        ``known_params``) before any case runs; None: when the case runs.
 
     Raises
     ------
@@ -199,20 +223,34 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> St
     _unknown(data, TOP_LEVEL, f"{source}:", "table")
     study = _table(data, "study", source)
     _unknown(study, STUDY_FIELDS, f"{source}: [study]")
-    for key in ("design", "response"):
-        if not isinstance(study.get(key), str):
-            raise StudyError(f"{source}: [study] {key}: expected a string, got {study.get(key)!r}")
-    if study["response"] not in RESPONSES:
-        raise StudyError(f"{source}: [study] response: {study['response']!r} is not one of {', '.join(RESPONSES)}")
+    if not isinstance(study.get("design"), str):
+        raise StudyError(f"{source}: [study] design: expected a string, got {study.get('design')!r}")
+    kind, table = _response_table(study.get("response"), source)
     aero = study.get("aero", "steady")
     if aero not in AERO:
         raise StudyError(f"{source}: [study] aero: {aero!r} is not one of {', '.join(AERO)}")
-    if study["response"] == "unsteady_critical_speed" and aero != "unsteady":
+    if kind == "unsteady_critical_speed" and aero != "unsteady":
         raise StudyError(f'{source}: [study] aero: the unsteady critical speed needs aero = "unsteady", got {aero!r}')
     for key in ("contact", "name"):
         if key in study and not isinstance(study[key], str):
             raise StudyError(f"{source}: [study] {key}: expected a string, got {study[key]!r}")
     options = {k: _number(v, f"{source}: [study.options] {k}") for k, v in _table(study, "options", source).items()}
+    fields = None
+    if KINDS[kind].simulated:
+        if options:
+            raise StudyError(
+                f"{source}: [study.options]: the response {kind} takes its fields in its table "
+                f"(response = {{ kind = {kind!r}, speed_kmh = ..., ... }}), not in [study.options]"
+            )
+        scalars = () if known_params is None else list(known_params)
+        base = Path(source).parent if source and not source.startswith("<") else Path.cwd()
+        fields = response_fields(kind, table, f"{source}: [study] response", base, known_signals, scalars)
+    elif table:
+        if options:
+            raise StudyError(
+                f"{source}: [study.options]: the options of {kind} are in its response table already: give them once"
+            )
+        options = {k: _number(v, f"{source}: [study] response {k}") for k, v in table.items()}
     parameters = {k: _number(v, f"{source}: [parameters] {k}") for k, v in _table(data, "parameters", source).items()}
     raw = data.get("factor", [])
     if not isinstance(raw, list) or not raw:
@@ -232,7 +270,10 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> St
         for key in ("label", "unit"):
             if key in f and not isinstance(f[key], str):
                 raise StudyError(f"{where} ({f['param']}): {key}: expected a string, got {f[key]!r}")
-        factors.append(Factor(param=f["param"], levels=values, label=f.get("label"), unit=f.get("unit")))
+        unit = f.get("unit")
+        if unit is None and isinstance(known_params, Mapping):
+            unit = known_params.get(f["param"]) or None  # the vehicle's unit of the parameter (N/m, ...)
+        factors.append(Factor(param=f["param"], levels=values, label=f.get("label"), unit=unit))
     names = [f.param for f in factors]
     if len(set(names)) != len(names):
         raise StudyError(f"{source}: a parameter appears in two factors: {names}")
@@ -246,7 +287,7 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> St
                 raise UnknownStudyNameError(f"{source}: {field_}: {unknown_parameter(name, known_params)}")
     spec = StudySpec(
         design=study["design"],
-        response=study["response"],
+        response=kind,
         aero=aero,
         factors=factors,
         contact=study.get("contact"),
@@ -254,9 +295,175 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None) -> St
         parameters=parameters,
         options=options,
         source=source,
+        response_fields=fields,
     )
     check_study(spec, known_params if isinstance(known_params, Mapping) else None)
     return spec
+
+
+def _response_table(value, source: str) -> tuple[str, dict]:
+    """The kind of ``[study] response`` and the other fields of its table (empty for a name alone)."""
+    where = f"{source}: [study] response"
+    if isinstance(value, str):
+        kind, table = value, {}
+    elif isinstance(value, dict):
+        kind, table = value.get("kind"), {k: v for k, v in value.items() if k != "kind"}
+        where += " kind"
+        if not isinstance(kind, str):
+            raise StudyError(f"{where}: expected the name of a response ({', '.join(RESPONSES)}), got {kind!r}")
+    else:
+        raise StudyError(
+            f"{where}: expected a response name ({', '.join(CRITICAL_SPEEDS)}) or a table "
+            f'such as {{ kind = "yq_max", speed_kmh = 300 }}, got {value!r}'
+        )
+    if kind not in KINDS:
+        near = difflib.get_close_matches(kind, RESPONSES, n=2, cutoff=0.6)
+        hint = f"did you mean {' or '.join(near)}? " if near else ""
+        raise UnknownStudyNameError(f"{where}: {kind!r} is not a response ({hint}valid: {', '.join(RESPONSES)})")
+    if KINDS[kind].simulated and isinstance(value, str):
+        raise StudyError(
+            f"{where}: {kind} is a scalar of one run: give it as a table with its speed, "
+            f'response = {{ kind = "{kind}", speed_kmh = 300 }}'
+        )
+    return kind, table
+
+
+#: Longest simulated time of a run response [s], and most RK4 steps of it.
+MAX_RUN_S = 3600.0
+MAX_RUN_STEPS = 50_000_000
+#: Largest initial offset of the leading wheelset [mm] (the flange limit, as --disturbance-mm).
+MAX_DISTURBANCE_MM = 14.0
+#: Fields of a run response that are text, and the one that is a whole number.
+_TEXT_FIELDS = ("track", "track_band", "wb", "expr", "name", "unit", "best")
+_INTEGER_FIELDS = ("track_seed",)
+#: The EN 12299 vertical weightings a comfort response takes.
+WB = ("Wb", "Wb-alt")
+
+
+def response_fields(
+    kind: str,
+    table: Mapping,
+    where: str,
+    base: Path | None = None,
+    series=None,
+    scalars=(),
+) -> dict:
+    """The fields of a run response's table, checked, with the defaults filled in (each message one line).
+
+    Parameters
+    ----------
+    kind : str
+        A run response (:data:`railsim.studies.responses.KINDS`, not a critical speed).
+    table : mapping
+        The fields given (``kind`` left out).
+    where : str
+        Start of every message (``"s.toml: [study] response"``).
+    base : Path, optional
+        Folder a relative track file is read from (the study file's).
+    series, scalars : collection of str
+        Names an expression may use (see :meth:`railsim.studies.expressions.SignalExpression.parse`).
+
+    Returns
+    -------
+    dict
+        Every field of the kind that has a value (SI, speeds in km/h), a
+        measured track as an absolute path.
+
+    Raises
+    ------
+    StudyError
+        An unknown or missing field, a value of the wrong type or out of range,
+        a track that is neither a spectrum nor a file, a run too short for its
+        assessment, or a bad expression.
+    """
+    from railsim.assessment.comfort import BLOCK_S
+    from railsim.assessment.track_stability import WINDOW_M
+    from railsim.studies.expressions import SignalExpression
+    from railsim.track import resolve_band, spectrum_by_name
+
+    info = KINDS[kind]
+    _unknown(table, ("kind", *info.fields), f"{where}")
+    out: dict = {}
+    required = ("speed_kmh", *(EXPRESSION_REQUIRED if kind == "expression" else ()))
+    for name, default in info.fields.items():
+        value = table.get(name, default)
+        if value is None:
+            if name in required:
+                raise StudyError(f"{where}: {name}: missing (the {kind} response needs {', '.join(required)})")
+            continue
+        if name in _TEXT_FIELDS:
+            if not isinstance(value, str) or not value.strip() or "\n" in value:
+                raise StudyError(f"{where} {name}: expected a one-line text, got {value!r}")
+        elif name in _INTEGER_FIELDS:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise StudyError(f"{where} {name}: expected a non-negative whole number, got {value!r}")
+        else:
+            value = _number(value, f"{where} {name}")
+        out[name] = value
+
+    def bad(name: str, why: str) -> StudyError:
+        return StudyError(f"{where} {name} = {out[name]!r}: {why}")
+
+    top = kmh(MAX_SPEED)
+    if not 0 < out["speed_kmh"] <= top:
+        raise bad("speed_kmh", f"must be a speed in (0, {top:g}] km/h")
+    if not 0 < out["t_end"] <= MAX_RUN_S:
+        raise bad("t_end", f"the simulated time must lie in (0, {MAX_RUN_S:g}] s")
+    if not DT_RANGE[0] <= out["dt"] <= DT_RANGE[1]:
+        raise bad("dt", f"the RK4 step must lie in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s")
+    if out["t_end"] / out["dt"] > MAX_RUN_STEPS:
+        raise bad(
+            "t_end", f"{out['t_end'] / out['dt']:.3g} RK4 steps of dt = {out['dt']:g} s, more than {MAX_RUN_STEPS}"
+        )
+    if not 0 <= out["disturbance_mm"] <= MAX_DISTURBANCE_MM:
+        raise bad("disturbance_mm", f"must lie in [0, {MAX_DISTURBANCE_MM:g}] mm (the flange limit)")
+    if "window" in out and not 0 < out["window"] <= out["t_end"]:
+        raise bad("window", f"the final window assessed must lie in (0, t_end = {out['t_end']:g}] s")
+    if "t_transient" in out and not 0 <= out["t_transient"] < out["t_end"]:
+        raise bad("t_transient", f"must lie in [0, t_end = {out['t_end']:g}) s")
+    if "f0_hz" in out and not 0 < out["f0_hz"] <= 200:
+        raise bad("f0_hz", "the instability frequency must lie in (0, 200] Hz")
+    if "wb" in out and out["wb"] not in WB:
+        raise bad("wb", f"expected one of {', '.join(WB)}")
+    if "best" in out and out["best"] not in BEST:
+        raise bad("best", 'expected "min" (a smaller value is better) or "max" (a larger one is)')
+    try:
+        resolve_band(out["track_band"])
+    except InputError as exc:
+        raise bad("track_band", str(exc).splitlines()[0]) from None
+    track = out["track"].strip()
+    if track != "ideal":
+        try:
+            spectrum_by_name(track)
+            out["track"] = track.lower()
+        except InputError:
+            path = Path(track).expanduser()
+            if not path.is_absolute() and base is not None:
+                path = base / path
+            if not path.is_file():
+                raise bad(
+                    "track",
+                    "not ideal, a spectrum (german-low, german-high, fra:1..6, chinese-ballastless) "
+                    "or a measured track file",
+                ) from None
+            out["track"] = str(path.resolve())
+    assessed = out.get("window", out["t_end"])
+    if kind == "comfort_nmv" and assessed < BLOCK_S:
+        raise bad(
+            "window" if "window" in out else "t_end", f"EN 12299 mean comfort needs at least one {BLOCK_S:g} s block"
+        )
+    if kind in ("sumy_rms", "frame_acc_rms") and from_kmh(out["speed_kmh"]) * assessed < WINDOW_M:
+        raise bad(
+            "window" if "window" in out else "t_end",
+            f"EN 14363 stability needs at least one {WINDOW_M:g} m window: "
+            f"{from_kmh(out['speed_kmh']) * assessed:.0f} m run at {out['speed_kmh']:g} km/h",
+        )
+    if kind == "expression":
+        try:
+            SignalExpression.parse(out["expr"], series=series, scalars=scalars, where=f"{where} expr")
+        except InputError as exc:
+            raise StudyError(str(exc)) from None
+    return out
 
 
 def check_study(spec: StudySpec, units: Mapping[str, str] | None = None) -> None:
@@ -290,8 +497,12 @@ def check_study(spec: StudySpec, units: Mapping[str, str] | None = None) -> None
         spec.cases()
     except ValueError as exc:  # InputError included
         raise StudyError(f"{src}: [study] design: {exc}") from None
-    searched = ", ".join(k for k in OPTIONS[spec.response] if k.endswith("_kmh"))
-    why = f"the response {spec.response} searches the speed itself (set its range in [study.options]: {searched})"
+    if KINDS[spec.response].simulated:
+        why = f"the response {spec.response} runs at the speed_kmh of its table"
+        spec.response_fields = response_fields(spec.response, spec.response_fields or {}, f"{src}: [study] response")
+    else:
+        searched = ", ".join(k for k in OPTIONS[spec.response] if k.endswith("_kmh"))
+        why = f"the response {spec.response} searches the speed itself (set its range in [study.options]: {searched})"
     for i, f in enumerate(spec.factors, start=1):
         if f.param == SPEED:
             raise StudyError(f"{src}: factor {i} param: the speed {SPEED} cannot be a factor: {why}")
@@ -303,7 +514,8 @@ def check_study(spec: StudySpec, units: Mapping[str, str] | None = None) -> None
     for i, f in enumerate(spec.factors, start=1):
         for k, value in enumerate(f.levels):
             check_value(f.param, value, units.get(f.param, ""), f"{src}: factor {i} levels[{k}]:")
-    _check_options(spec.response, spec.options, src)
+    if not KINDS[spec.response].simulated:
+        _check_options(spec.response, spec.options, src)
     if spec.contact is not None:
         check_contact(spec.contact, f"{src}: [study] contact")
 
@@ -377,6 +589,12 @@ def check_contact(text: str, where: str, *, profiles: bool = True) -> None:
 
     try:
         name = parse_contact(text)
+        if name.table is not None:
+            if profiles:
+                from railsim.contact.table_file import read_contact_table
+
+                read_contact_table(name.table)
+            return
         if not name.analytic and name.wheel.lower().startswith(CONICAL):
             parse_contact(name.wheel)  # the conical wheel profile's conicity, checked as the cone's
         if not name.analytic and profiles:
@@ -440,10 +658,11 @@ def spec_from_meta(meta, where: str) -> StudySpec:
     return spec
 
 
-def load_study(path: str | Path, *, known_params=None) -> StudySpec:
+def load_study(path: str | Path, *, known_params=None, known_signals=None) -> StudySpec:
     """Read a study file (see the module docstring); :class:`StudyError` with one line on any problem.
 
-    ``known_params`` (names, or names to units) checks every parameter name (and value): see :func:`parse_study`.
+    ``known_params`` (names, or names to units) checks every parameter name (and value), ``known_signals``
+    the names of an expression response: see :func:`parse_study`.
     """
     p = Path(path)
     try:
@@ -462,4 +681,4 @@ def load_study(path: str | Path, *, known_params=None) -> StudySpec:
         raise StudyError(f"{p}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(f"{p}: not a valid TOML file: {exc}") from None
-    return parse_study(data, str(p), known_params=known_params)
+    return parse_study(data, str(p), known_params=known_params, known_signals=known_signals)

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from railsim.atomic import TMP_PREFIX, atomic_write
 from railsim.jsonout import dumps
+from railsim.studies.responses import MAX_CRITICAL_KMH, ResponseSpec
 from railsim.studies.spec import Case, StudyError, StudySpec, spec_from_meta
 
 CASES = "cases"
@@ -34,7 +35,7 @@ MAX_RECORD_BYTES = 1 << 20
 #: Largest ``study.json`` [bytes] (the study's content: its factors and levels).
 MAX_META_BYTES = 64 << 20
 #: Highest critical speed a record may hold [km/h] (railsim.model.parameters.MAX_SPEED).
-MAX_RESPONSE_KMH = 2000.0
+MAX_RESPONSE_KMH = MAX_CRITICAL_KMH
 #: The fields every case record has (see :func:`railsim.studies.responses.run_case`).
 RECORD_FIELDS = ("case", "levels", "params", "response", "status", "error")
 #: The statuses of a record.
@@ -93,7 +94,7 @@ def _number(value, path: Path, field: str) -> float:
         raise StudyError(f"{path}: {field}: {_show(value)} is too large for a number") from None
 
 
-def check_record(path: Path, record, cases: dict[int, Case], response: str) -> int:
+def check_record(path: Path, record, cases: dict[int, Case], response: str | ResponseSpec) -> int:
     """Check a stored case record against the study's design; return its case number.
 
     Parameters
@@ -104,8 +105,8 @@ def check_record(path: Path, record, cases: dict[int, Case], response: str) -> i
         Its parsed JSON.
     cases : dict
         The study's cases by number (0, the nominal vehicle, and the design's 1 … N).
-    response : str
-        The study's response name.
+    response : str or ResponseSpec
+        The study's response (a critical speed's name alone, or the response with its name and unit).
 
     Raises
     ------
@@ -113,10 +114,12 @@ def check_record(path: Path, record, cases: dict[int, Case], response: str) -> i
         One line naming the file and the field: a missing field, a case not
         in the design or stored under another case's file name (a second
         record of a case), levels or parameter values that are not the
-        design's, a status other than ok or failed, an ok response that is
-        not a positive finite critical speed [km/h], a failed one that is not
-        null, another response or unit.
+        design's, a status other than ok or failed, an ok response that the
+        study's cannot be (a critical speed not a positive finite number of
+        km/h, a run's value not finite, a negative magnitude), a failed one
+        that is not null, another response or unit.
     """
+    spec = response if isinstance(response, ResponseSpec) else ResponseSpec(response)
     if not isinstance(record, dict):
         raise StudyError(f"{path}: expected a JSON object (a case record), got {type(record).__name__}")
     for key in RECORD_FIELDS:
@@ -151,19 +154,17 @@ def check_record(path: Path, record, cases: dict[int, Case], response: str) -> i
     value = record["response"]
     if status == "ok":
         y = _number(value, path, "response")
-        if not (math.isfinite(y) and 0 < y <= MAX_RESPONSE_KMH):
-            raise StudyError(
-                f"{path}: response: {y!r} is not a critical speed (a positive number of km/h up to "
-                f"{MAX_RESPONSE_KMH:g}, the contact model's range)"
-            )
+        why = spec.check_value(y)
+        if why is not None:
+            raise StudyError(f"{path}: response: {y!r} is {why}")
     elif value is not None:
         raise StudyError(f"{path}: response: a failed case has none (null), got {_show(value)}")
     if record["error"] is not None and not isinstance(record["error"], str):
         raise StudyError(f"{path}: error: expected a message or null, got {_show(record['error'])}")
-    if record.get("response_name", response) != response:
-        raise StudyError(f"{path}: response_name: {_show(record['response_name'])}, but the study's is {response!r}")
-    if record.get("unit", "km/h") != "km/h":
-        raise StudyError(f"{path}: unit: {_show(record['unit'])}, but a study's responses are in km/h")
+    if record.get("response_name", spec.name) != spec.name:
+        raise StudyError(f"{path}: response_name: {_show(record['response_name'])}, but the study's is {spec.name!r}")
+    if record.get("unit", spec.unit) != spec.unit:
+        raise StudyError(f"{path}: unit: {_show(record['unit'])}, but the study's {spec.name} is in {spec.unit!r}")
     return n
 
 
@@ -230,7 +231,7 @@ class StudyStore:
         out = {}
         for p in sorted(self._cases_dir().glob("case_*.json")):
             record = read_json(p, MAX_RECORD_BYTES, "a case record")
-            out[check_record(p, record, cases, self.spec.response)] = record
+            out[check_record(p, record, cases, self.spec.response_spec)] = record
         return out
 
     def write(self, record: dict) -> Path:
