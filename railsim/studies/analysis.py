@@ -335,14 +335,43 @@ class StudyAnalysis:
         }
         return strict(out)
 
-    def format_table(self) -> str:
-        """A text table of the level means and R per factor, then the ranking and variation range."""
+    def format_levels(self) -> str:
+        """A text table of each factor's level values in its unit (scaled by a power of 10, as the plots),
+        and the span of the levels, every value to :data:`LEVEL_DIGITS` significant digits."""
         n_lev = max(fa.factor.n_levels for fa in self.factors)
-        unit = f" [{self.unit}]" if self.unit else ""
+        labels = [level_label(fa.factor) for fa in self.factors]
+        name_w = max(10, *(len(lab) for lab in labels))
+        head = f"{'factor [unit]':<{name_w}} " + " ".join(f"{'L' + str(k + 1):>10}" for k in range(n_lev))
+        head += f"  {'span of the levels'}"
+        lines = ["factor levels (the values each level sets)", head, "-" * len(head)]
+        for fa, lab in zip(self.factors, labels):
+            f = fa.factor
+            scale = 10.0 ** level_scale(f)
+            cells = [sig(v / scale, LEVEL_DIGITS) for v in f.levels] + [""] * (n_lev - f.n_levels)
+            lo, hi = min(f.levels) / scale, max(f.levels) / scale
+            span = f"{sig(lo, LEVEL_DIGITS)} to {sig(hi, LEVEL_DIGITS)}"
+            lines.append(f"{lab:<{name_w}} " + " ".join(f"{c:>10}" for c in cells) + f"  {span}")
+        return "\n".join(lines)
+
+    def format_table(self, best: str = "") -> str:
+        """A text table of the level means and R per factor, then the ranking and variation range.
+
+        Every mean and R has :data:`RESULT_DIGITS` significant digits; ``best``
+        says what the best level is (``"best = highest critical speed"``;
+        default from :attr:`maximize`).
+        """
+        n_lev = max(fa.factor.n_levels for fa in self.factors)
+        unit = f" [{self.unit}]" if self.unit and self.unit != "1" else ""
+        best = best or f"best = {'highest' if self.maximize else 'lowest'} {self.response_name}"
         name_w = max(10, *(len(_label(fa.factor)) for fa in self.factors))
         head = f"{'factor':<{name_w}} " + " ".join(f"{'L' + str(k + 1):>10}" for k in range(n_lev))
         head += f" {'R':>10} {'rank':>4} {'best':>4}"
-        lines = [f"level means of {self.response_name}{unit}", head, "-" * len(head)]
+        lines = [
+            f"level means of {self.response_name}{unit}; R = largest - smallest level mean; column best: the level "
+            f"with the {'highest' if self.maximize else 'lowest'} mean ({best})",
+            head,
+            "-" * len(head),
+        ]
         for fa in self.factors:
             cells = [_fmt(m) for m in fa.means] + [""] * (n_lev - fa.factor.n_levels)
             best = "" if fa.best_level is None else str(fa.best_level)
@@ -637,10 +666,61 @@ def _label(f: Factor) -> str:
     return f.name + (f" [{f.unit}]" if f.unit else "")
 
 
-def _fmt(v: float | None) -> str:
+#: Significant digits of the level values in reports and plots (the paper's Table 4 has five).
+LEVEL_DIGITS = 5
+#: Significant digits of the level means, ranges R and response values in reports and plots.
+RESULT_DIGITS = 4
+#: SI prefixes by power of ten, for units that take one.
+PREFIXES = {-9: "n", -6: "µ", -3: "m", 3: "k", 6: "M", 9: "G"}
+#: Units whose first symbol takes an SI prefix (N/m -> MN/m, N s/m -> kN s/m, Hz -> kHz).
+PREFIXABLE = ("N", "Hz", "Pa", "W", "J")
+
+
+def sig(v: float | None, digits: int = RESULT_DIGITS) -> str:
+    """``v`` to ``digits`` significant digits, trailing zeros kept (``6.000``, ``47.00``, ``0.2116``); ``-`` for none.
+
+    Magnitudes from 1e-4 to 1e6 are written without an exponent.
+    """
     if v is None or not np.isfinite(v):
         return "-"
-    return f"{v:.6g}"
+    if v == 0:
+        return "0"
+    if not 1e-4 <= abs(v) < 10.0**max(digits, 6):
+        return f"{v:.{digits - 1}e}"
+    decimals = max(digits - 1 - math.floor(math.log10(abs(float(f"{v:.{digits - 1}e}")))), 0)
+    return f"{v:.{decimals}f}"
+
+
+def level_scale(f: Factor) -> int:
+    """The power of ten (a multiple of 3) the level values of ``f`` are shown in: 0 for values in [1e-2, 1e4)."""
+    values = np.asarray(f.levels, dtype=float)
+    big = float(np.max(np.abs(values))) if values.size else 0.0
+    if math.isfinite(big) and big > 0 and not 1e-2 <= big < 1e4:
+        return 3 * math.floor(math.log10(big) / 3)
+    return 0
+
+
+def scaled_unit(unit: str | None, exp: int) -> str:
+    """The unit of values divided by ``10**exp``: ``MN/m`` (N/m, 6), ``kN s/m``, ``10^3 kg``, ``×10^-3`` (no unit)."""
+    unit = (unit or "").strip()
+    if unit == "1":
+        unit = ""
+    if not exp:
+        return unit
+    first = unit.replace("/", " ").split(" ")[0] if unit else ""
+    if first in PREFIXABLE and exp in PREFIXES:
+        return PREFIXES[exp] + unit
+    return f"10^{exp} {unit}" if unit else f"×10^{exp}"
+
+
+def level_label(f: Factor) -> str:
+    """The factor's name and the unit its level values are shown in: ``K_px [MN/m]``, ``f_a [Hz]``, ``C_u/C_s``."""
+    unit = scaled_unit(f.unit, level_scale(f))
+    return f.name + (f" [{unit}]" if unit else "")
+
+
+def _fmt(v: float | None) -> str:
+    return sig(v, RESULT_DIGITS)
 
 
 def _pct(v: float | None) -> str:

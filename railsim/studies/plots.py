@@ -10,7 +10,15 @@ import numpy as np
 
 from railsim.errors import InputError
 from railsim.plots.figures import _pyplot, _save
-from railsim.studies.analysis import FactorAnalysis, StudyAnalysis
+from railsim.studies.analysis import (
+    LEVEL_DIGITS,
+    RESULT_DIGITS,
+    FactorAnalysis,
+    StudyAnalysis,
+    level_label,
+    level_scale,
+    sig,
+)
 
 __all__ = ["plot_box_plots", "plot_level_means"]
 
@@ -86,6 +94,7 @@ def plot_level_means(
     *,
     factors: Sequence[str] | None = None,
     title: str = "",
+    best: str = "",
 ) -> Path:
     """The range analysis: the level mean of the response against the level, one panel per factor.
 
@@ -103,6 +112,9 @@ def plot_level_means(
         Parameter names (or labels) of the factors to show; default all, in a grid.
     title : str, optional
         Figure title.
+    best : str, optional
+        What the ringed best level means (``"best = highest critical speed"``; default from
+        ``analysis.maximize``), in the legend of the first panel.
 
     Returns
     -------
@@ -110,6 +122,7 @@ def plot_level_means(
         ``path``.
     """
     plt = _pyplot()
+    best = best or f"best = {'highest' if analysis.maximize else 'lowest'} level mean"
     fas = _select(analysis, factors)
     fig, axes = _grid(plt, len(fas))
     ylabel = "level mean of " + _response_label(analysis)
@@ -119,16 +132,18 @@ def plot_level_means(
         x = np.arange(1, fa.factor.n_levels + 1)
         ax.plot(x, fa.means, "o-", lw=1.4)
         if fa.best_level is not None:
-            ax.plot([fa.best_level], [fa.means[fa.best_level - 1]], "o", ms=12, mfc="none", color="C3")
+            ax.plot([fa.best_level], [fa.means[fa.best_level - 1]], "o", ms=12, mfc="none", color="C3", label=best)
         if y_all.size:
             ax.axhline(float(np.mean(y_all)), color="k", lw=0.8, ls="--")
         if lo is not None:
             ax.set_ylim(lo, hi)
         _level_axis(ax, fa)
-        R = "-" if not math.isfinite(fa.R) else f"{fa.R:.4g}"
-        unit = f" {analysis.unit}" if analysis.unit else ""
+        R = sig(fa.R, RESULT_DIGITS)
+        unit = f" {analysis.unit}" if analysis.unit and analysis.unit != "1" else ""
         ax.set(ylabel=ylabel, title=f"{fa.factor.name}: R = {R}{unit} (rank {fa.rank})")
         ax.grid(alpha=0.3)
+    if fas and fas[0].best_level is not None:
+        axes[0].legend(loc="best", fontsize=8)
     if title:
         fig.suptitle(title)
     return _save(fig, plt, path)
@@ -157,24 +172,20 @@ def _grid(plt, n: int):
 
 
 def _level_axis(ax, fa: FactorAnalysis) -> None:
+    """Ticks at the levels, each with its number and value; the label names the factor and the values' unit
+    (``level / K_px [MN/m]``: plain numbers when they are short, else scaled by 10^3k with the unit's prefix)."""
     f = fa.factor
     x = np.arange(1, f.n_levels + 1)
-    values = np.asarray(f.levels, dtype=float)
-    big = float(np.max(np.abs(values))) if values.size else 0.0
-    exp = 0  # plain numbers when they are short, else engineering notation (×10^3k) in the axis label
-    if math.isfinite(big) and big > 0 and not 1e-2 <= big < 1e4:
-        exp = 3 * math.floor(math.log10(big) / 3)
-    scale = f"×10^{exp}" if exp else ""
-    unit = " ".join(u for u in (scale, f.unit or "") if u)
+    scale = 10.0 ** level_scale(f)
     ax.set_xticks(x)
-    ax.set_xticklabels([f"{k}\n{v / 10.0**exp:.4g}" for k, v in zip(x, values)])
+    ax.set_xticklabels([f"{k}\n{sig(v / scale, LEVEL_DIGITS)}" for k, v in zip(x, f.levels)])
     ax.set_xlim(0.4, f.n_levels + 0.6)
-    ax.set_xlabel(f"level / {f.name}" + (f" [{unit}]" if unit else ""))
+    ax.set_xlabel(f"level / {level_label(f)}")
 
 
 def _response_label(analysis: StudyAnalysis) -> str:
     name = analysis.response_name.replace("_", " ")
-    return name + (f" [{analysis.unit}]" if analysis.unit else "")
+    return name + (f" [{analysis.unit}]" if analysis.unit and analysis.unit != "1" else "")
 
 
 def _limits(series: list[np.ndarray]) -> tuple[float | None, float | None]:

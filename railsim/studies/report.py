@@ -13,7 +13,8 @@ from pathlib import Path
 
 from railsim.atomic import atomic_write
 from railsim.jsonout import dumps
-from railsim.studies.analysis import Factor, analyse
+from railsim.studies.analysis import Factor, analyse, sig
+from railsim.studies.responses import response_spec
 
 #: The case number of the nominal vehicle (every factor at its default value), computed beside the design.
 NOMINAL_CASE = 0
@@ -39,6 +40,8 @@ def render_report(out: str | Path, meta: dict, records: list[dict]) -> dict:
 
     out = Path(out)
     factors = factors_of(meta)
+    response = response_spec(meta["study"])
+    best = response.best_phrase()
     design = [r for r in records if r["case"] != NOMINAL_CASE]
     nominal_rec = next((r for r in records if r["case"] == NOMINAL_CASE), None)
     nominal = nominal_rec["response"] if nominal_rec and nominal_rec["status"] == "ok" else None
@@ -46,6 +49,10 @@ def render_report(out: str | Path, meta: dict, records: list[dict]) -> dict:
         "study": meta.get("name") or meta.get("source"),
         "design": meta["study"]["design"],
         "response": meta["study"]["response"],
+        "response_name": response.name,
+        "unit": response.unit,
+        "best": response.best,
+        "best_means": best,
         "cases": [{k: r.get(k) for k in ("case", "levels", "params", "response", "status", "error")} for r in design],
         "nominal": None if nominal_rec is None else {k: nominal_rec.get(k) for k in ("response", "status", "error")},
         "variation_range": None,
@@ -56,23 +63,25 @@ def render_report(out: str | Path, meta: dict, records: list[dict]) -> dict:
     if not ok:
         result["text"] = f"{len(design)} case(s) stored, none finished ok: nothing to analyse"
         return result
-    analysis = analyse(design, factors, nominal=nominal)
+    analysis = analyse(design, factors, nominal=nominal, maximize=response.maximize)
     summary = analysis.summary()
     result.update(
         variation_range=summary["variation_range"],
         variation_range_nominal=summary["variation_range_nominal"],
         analysis=summary,
     )
-    title = f"{result['study']}: {meta['study']['response'].replace('_', ' ')}"
+    title = f"{result['study']}: {response.name} ({best})"
     files = [
         analysis.save_netcdf(out / "results.nc"),
         analysis.write_csv(out / "results.csv"),
         plot_box_plots(analysis, out / "box_plots.png", title=title),
-        plot_level_means(analysis, out / "level_means.png", title=title),
+        plot_level_means(analysis, out / "level_means.png", title=title, best=best),
     ]
-    lines = [title, analysis.format_table()]
+    lines = [title, f"response {response.describe()}", best, "", analysis.format_levels(), ""]
+    lines.append(analysis.format_table(best))
     if nominal is not None:
-        lines.append(f"nominal vehicle (every factor at its default): {nominal:.1f} km/h")
+        unit = f" {response.unit}" if response.unit and response.unit != "1" else ""
+        lines.append(f"nominal vehicle (every factor at its default): {sig(nominal)}{unit}")
     text = "\n".join(lines)
     files.append(atomic_write(out / "report.txt", text + "\n"))
     result["files"] = [str(p) for p in files]
