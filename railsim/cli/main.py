@@ -28,6 +28,7 @@ from railsim.cli.common import (
 from railsim.cli.contact import cmd_contact
 from railsim.cli.critical import cmd_bifurcation, cmd_critical_speed
 from railsim.cli.curving import add_curving_parser, cmd_curving
+from railsim.cli.export import add_export_parser, cmd_export
 from railsim.cli.info import cmd_info
 from railsim.cli.simulate import cmd_simulate
 from railsim.cli.stability import cmd_stability
@@ -122,6 +123,7 @@ def _parser() -> argparse.ArgumentParser:
     add_assess_parser(sub, add_vehicle_options, epilog=EPILOG)
     add_wind_parser(sub, add_vehicle_options, epilog=EPILOG)
     add_curving_parser(sub, add_vehicle_options, epilog=EPILOG)
+    add_export_parser(sub, epilog=EPILOG)
     c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair", epilog=EPILOG)
     add_common(c)
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
@@ -160,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         "assess": cmd_assess,
         "wind": cmd_wind,
         "curving": cmd_curving,
+        "export": cmd_export,
     }
     return run_command(
         "railsim", args.command, lambda: commands[args.command](args), exit_status, debug=getattr(args, "debug", False)
