@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from railsim.cli.common import (
     check_lengths,
     parse_param_overrides,
@@ -21,6 +23,18 @@ def cmd_contact(args) -> int:
 
     from railsim.contact.pair import parse_inclination, profile_pair
 
+    if args.contact is not None:
+        from railsim.contact.names import parse_contact
+
+        parsed = parse_contact(args.contact)
+        if parsed.table is not None:
+            return _tabulated_contact(args, parsed.table)
+        if parsed.analytic:
+            raise UsageError(
+                f"--contact {args.contact}: the analytic cone has no profiles; give --wheel {args.contact} for the"
+                " conical wheel profile on a rail"
+            )
+        args.wheel, args.rail = parsed.wheel, parsed.rail
     overrides = parse_param_overrides(args.param, args.params)
     for k in overrides:
         if k not in ("E_mod", "nu"):
@@ -45,9 +59,19 @@ def cmd_contact(args) -> int:
     )
     g = pair.geometry
     if args.plot is not None:
-        from railsim.plots.figures import plot_contact
+        from railsim.contact.geometry import Track
+        from railsim.contact.pair import applied_inclination
+        from railsim.contact.profile_io import load_profile
+        from railsim.contact.sections import wheelset_sections
+        from railsim.plots.contact import plot_contact_overview
 
-        plot_contact(g, args.plot)
+        wheel, rail = load_profile(args.wheel, "wheel"), load_profile(args.rail, "rail")
+        wheel = replace(wheel, nominal_radius=args.radius_mm / 1e3)
+        applied = applied_inclination(rail, parse_inclination(args.rail_inclination), args.rail)[0]
+        track = Track(gauge=args.gauge_mm / 1e3, inclination=applied, flange_back_spacing=args.flange_back_mm / 1e3)
+        reach = min(float(g.y[-1]), 0.009)
+        shifts = [k * 1e-3 for k in range(0, 10, 3) if k * 1e-3 <= reach + 1e-12]
+        plot_contact_overview(g, pair.conicity, args.plot, wheelset_sections(wheel, rail, shifts, track=track))
     conicity = {f"{1e3 * a:g}": v for a, v in pair.conicity.items()}
     if args.json:
         out = {
@@ -89,6 +113,78 @@ def cmd_contact(args) -> int:
         "equivalent conicity (EN 15302, Klingel): "
         + ", ".join(f"{1e3 * a:g} mm: {v:.3f}" for a, v in pair.conicity.items())
     )
+    if args.plot is not None:
+        print(f"plot: {args.plot}")
+    return 0
+
+
+def _tabulated_contact(args, path: str) -> int:
+    """``railsim contact --contact table:FILE``: the tabulated functions, their checks and conicity."""
+    import numpy as np
+
+    from railsim.contact.table_file import read_contact_table
+
+    overrides = parse_param_overrides(args.param, args.params)
+    for k in overrides:
+        if k not in ("E_mod", "nu", "r_0", "a_0", "N_0"):
+            raise UsageError(f"--param {k}: the contact command takes E_mod, nu, r_0, a_0 and N_0")
+    if args.plot is not None:
+        check_output_file("--plot", args.plot, PLOT_SUFFIXES)
+    c = read_contact_table(
+        path,
+        nominal_radius=overrides.get("r_0", args.radius_mm / 1e3),
+        half_gauge=overrides.get("a_0", 0.7465),
+        normal_load=overrides.get("N_0", args.load_kn * 1e3),
+        young_modulus=overrides.get("E_mod", 2.1e11),
+        poisson=overrides.get("nu", 0.3),
+    )
+    conicity = c.conicity()
+    if args.plot is not None:
+        from railsim.plots.contact import plot_contact_overview
+
+        plot_contact_overview(c, conicity, args.plot)
+    k0 = int(np.argmin(np.abs(c.y)))
+    if args.json:
+        print_json(
+            {
+                "pair": c.description,
+                "source": c.source,
+                "layout": c.layout,
+                "symmetric": c.symmetric,
+                "derived": c.derived,
+                "radius_shift": c.radius_shift,
+                "y": c.y.tolist(),
+                "delta_r": c.delta_r.tolist(),
+                "rolling_radius_left": c.left["r"].tolist(),
+                "rolling_radius_right": c.right["r"].tolist(),
+                "contact_angle_left": c.left["delta"].tolist(),
+                "contact_angle_right": c.right["delta"].tolist(),
+                "roll": c.roll.tolist(),
+                "height": c.height.tolist(),
+                "a": c.right["a"].tolist(),
+                "b": c.right["b"].tolist(),
+                "a_left": c.left["a"].tolist(),
+                "b_left": c.left["b"].tolist(),
+                "contact_spacing": c.half_spacing,
+                "normal_load": c.normal_load,
+                "equivalent_conicity": {f"{1e3 * a:g}": v for a, v in conicity.items()},
+                "plot": args.plot,
+            }
+        )
+        return 0
+    kind = "one wheel, mirrored" if c.layout == "dytsi" or c.symmetric else "both wheels, asymmetric"
+    print(
+        f"{c.description}: {c.layout.upper()} layout, {c.y.size} points over {1e3 * c.y[0]:.3g}..{1e3 * c.y[-1]:.3g}"
+        f" mm ({kind}); derived: {', '.join(c.derived) or 'nothing'}"
+    )
+    spacing = f", contact spacing 2e = {2e3 * c.half_spacing:.1f} mm" if c.half_spacing else ""
+    print(
+        f"centred: r = {1e3 * c.right['r'][k0]:.2f} mm (shifted {1e3 * c.radius_shift:+.2f} mm), contact angle"
+        f" {c.right['delta'][k0]:.4f} rad, a = {1e3 * c.right['a'][k0]:.2f} mm, b = {1e3 * c.right['b'][k0]:.2f} mm"
+        f" at {c.normal_load / 1e3:g} kN{spacing}"
+    )
+    values = ", ".join(f"{1e3 * a:g} mm: {v:.3f}" for a, v in conicity.items())
+    print(f"equivalent conicity (EN 15302, Klingel): {values}")
     if args.plot is not None:
         print(f"plot: {args.plot}")
     return 0

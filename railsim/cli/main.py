@@ -126,6 +126,12 @@ def _parser() -> argparse.ArgumentParser:
     add_export_parser(sub, epilog=EPILOG)
     c = sub.add_parser("contact", help="contact tables and equivalent conicity of a wheel/rail pair", epilog=EPILOG)
     add_common(c)
+    c.add_argument(
+        "--contact",
+        metavar="C",
+        help="a pair WHEEL/RAIL, or table:FILE (contact functions tabulated by another tool: CSV with named columns"
+        " and units, or the DYTSI/RSGEO layout); instead of --wheel/--rail",
+    )
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
     c.add_argument("--rail", default="60E1", help="60E1 (UIC60) or a profile file")
     c.add_argument(
@@ -139,7 +145,12 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--load-kn", type=float, default=66.15, help="reference normal load of a, b")
     c.add_argument("--y-max-mm", type=float, default=10.0, help="half range of lateral displacements")
     c.add_argument("--points", type=int, default=2001, help="number of lateral displacements")
-    c.add_argument("--plot", metavar="FILE", help="write Δr and contact-angle difference versus y (Fig. 7)")
+    c.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="write the contact functions (Fig. 7), the equivalent conicity against the amplitude and the profiles"
+        " at lateral shifts of 0, 3, 6 and 9 mm with their contact points",
+    )
     refuse_cant(p)  # on every command: the rail's inclination or the track's superelevation, never guessed
     return p
 

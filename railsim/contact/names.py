@@ -6,7 +6,8 @@ wheel alone (``S1002``, a wheel file, ``flanged-cone:0.03``).
 Out: :class:`ContactName` — either the analytic cone (``conical:<lambda>``
 alone: Δr = 2λy, no flange, :func:`railsim.contact.tables.conical_table`)
 or a (wheel, rail) pair of profile names or files for the contact-geometry
-solver.  ``conical:<lambda>`` with a rail is the conical wheel *profile* on
+solver, or ``table:FILE``, contact functions tabulated by another tool
+(:mod:`railsim.contact.table_file`).  ``conical:<lambda>`` with a rail is the conical wheel *profile* on
 that rail, solved like any pair; a wheel alone runs on :data:`DEFAULT_RAIL`.
 
 Pair rules, in order:
@@ -40,6 +41,8 @@ PAIR_SEPARATORS = ("::", ",")
 WHEEL_PREFIXES = ("s1002", "conical:", "flanged-cone:")
 #: The analytic cone's prefix.
 CONICAL = "conical:"
+#: The prefix of tabulated contact functions (railsim.contact.table_file.TABLE_PREFIX).
+TABLE = "table:"
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,7 @@ class ContactName:
     conicity: float | None = None
     wheel: str | None = None
     rail: str | None = None
+    table: str | None = None
 
     @property
     def analytic(self) -> bool:
@@ -62,6 +66,11 @@ def parse_contact(name: str) -> ContactName:
     text = name.strip()
     if not text:
         raise InputError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
+    if text.lower().startswith(TABLE):
+        path = text[len(TABLE) :].strip()
+        if not path:
+            raise InputError(f"contact {name!r}: expected table:FILE, a file of tabulated contact functions")
+        return ContactName(text, table=path)
     if text.lower().startswith(CONICAL) and not any(sep in text for sep in (*PAIR_SEPARATORS, "/")):
         value = text[len(CONICAL) :]
         try:

@@ -467,7 +467,8 @@ def resolve_contact(
     1:40``; a rail file already inclined in its own coordinates is not
     inclined again).  The nominal radius, reference load and elastic
     constants are the model's parameters ``r_0``, ``N_0``, ``E_mod`` and
-    ``nu``.
+    ``nu``.  ``table:FILE`` reads contact functions tabulated by another tool
+    (:func:`railsim.contact.table_file.read_contact_table`).
     """
     if isinstance(contact, ContactTable):
         return contact
@@ -482,6 +483,17 @@ def resolve_contact(
         wheel, rail = (c.strip() for c in contact)
     else:
         parsed = parse_contact(contact)
+        if parsed.table is not None:
+            from railsim.contact.table_file import read_contact_table
+
+            return read_contact_table(
+                parsed.table,
+                nominal_radius=p["r_0"],
+                half_gauge=p["a_0"],
+                normal_load=p["N_0"],
+                young_modulus=p["E_mod"],
+                poisson=p["nu"],
+            ).table()
         if parsed.analytic:
             return conical_table(
                 parsed.conicity,
