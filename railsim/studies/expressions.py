@@ -116,8 +116,8 @@ class SignalExpression:
             The expression.
         series : collection of str, optional
             Names of the run's time series (outputs, states, ``t``); None:
-            every name not in ``scalars`` is taken for a series and checked
-            when the run is evaluated.
+            the names not in ``scalars`` are checked, and whether the result
+            is one number, when the run's names are known.
         scalars : collection of str
             Names of the run's scalars (parameters) [SI].
         where : str
@@ -156,7 +156,8 @@ class SignalExpression:
                 reason += f" (functions: {', '.join(_CLASSES)})"
             raise SignalExpressionError(reason) from None
         expr = cls(text, tree, frozenset(names))
-        if expr._is_series(expr.tree, set(scalars)):
+        decidable = series is not None or names <= set(scalars)  # else: checked when the run's names are known
+        if decidable and expr._is_series(expr.tree, set(scalars)):
             raise SignalExpressionError(
                 f"{where}: {text!r} is a time series, not one number: reduce it with "
                 f"{', '.join(REDUCTIONS)} (e.g. max(abs(...)))"
