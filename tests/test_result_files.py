@@ -26,7 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from railsim.atomic import atomic_write
-from railsim.errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NUMERICAL, EXIT_USAGE, ResultFileError
+from railsim.errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NUMERICAL, EXIT_USAGE, InputError, ResultFileError
 from railsim.running.result import CHECKSUM_ATTR, ResultFileWarning, SimulationResult, checksum
 
 RAILSIM = str(Path(sys.executable).parent / "railsim")
@@ -470,3 +470,115 @@ def test_a_compressed_result_on_a_really_full_disk_is_one_line_not_a_crash(tmp_p
     assert (tmp_path / "rc").read_text().strip() == str(EXIT_INPUT), err
     one_line_error(EXIT_INPUT, err, EXIT_INPUT, f"{mnt}/new/run.nc: cannot write (No space left on device)")
     assert (tmp_path / "left").read_text() == ""  # no temporary file, no directory new/
+
+
+# -- 6. the layout (issue 25): tidy time series, parameters as variables with units, old files still load ------
+
+
+def old_layout(r: SimulationResult) -> xr.Dataset:
+    """The Dataset railsim wrote before issue 25, with its checksum: the state names as a coordinate ``state`` (an
+    orphan dimension: ``to_dataframe()`` gave n_times x n_states rows), the parameters as file attributes
+    ``param_<name>`` without units, states without ``long_name`` (checked equal to the files of commit 7cd96ff's
+    code, its parent, when this test was written)."""
+    coords = {"time": ("time", r.t, {"units": "s"}), "state": ("state", list(r.state_names))}
+    role = {"state_kind": "state", "body": "", "dof": "", "spin": 0}  # states of no declared body
+    data = {
+        n: (("time",), r.x[:, k], {"units": r.state_units[k], "kind": "state", **role})
+        for k, n in enumerate(r.state_names)
+    }
+    for j, name in enumerate(r.output_names):
+        attrs = {"units": r.output_units[j], "long_name": r.output_descriptions[j], "kind": "output"}
+        data[name] = (("time",), r.y[:, j], attrs)
+    coords["event"] = ("event", np.arange(r.event_t.size))
+    data["event_t"] = (("event",), r.event_t, {"units": "s"})
+    data["event_x"] = (("event", "state"), r.event_x)
+    index = {"long_name": "index into the events of the run"}
+    data["event_index"] = (("event",), r.event_index.astype(np.int32), index)
+    attrs = {
+        "status": r.status, "partial": int(r.partial), "message": r.message, "method": r.method, "wall_s": r.wall_s,
+        "model_hash": r.model_hash, "bodies": "[]", **{f"param_{k}": float(v) for k, v in r.params.items()}, **r.attrs,
+    }  # fmt: skip
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    ds.attrs[CHECKSUM_ATTR] = checksum(ds)
+    return ds
+
+
+def test_a_run_without_events_is_one_row_per_time_step(tmp_path):
+    r = hand_result()
+    r.event_t, r.event_x, r.event_index = np.zeros(0), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    path = r.save(tmp_path / "run.nc", outputs=True)
+    with xr.open_dataset(path, engine="scipy") as ds:
+        assert dict(ds.sizes) == {"time": 200}
+        frame = ds.to_dataframe()
+        assert ds.attrs["state_names"] == "q dq s"
+    assert len(frame) == 200 and frame.index.name == "time"
+    np.testing.assert_array_equal(frame["dq"].to_numpy(), r.x[:, 1])
+    assert (frame["V"] == 27.7).all()  # a parameter is a constant column, not a dimension
+
+
+def test_time_series_are_over_time_only_and_parameters_are_scalars_with_units(tmp_path):
+    r = hand_result()
+    r.param_info = {"V": {"unit": "m/s", "description": "speed"}, "m": {"unit": "kg", "description": "mass"}}
+    ds = r.to_xarray(outputs=True)
+    assert "state" not in ds.variables  # the names are the attribute state_names, not a coordinate
+    for name in ("q", "dq", "s", "Q", "YQ"):
+        assert ds[name].dims == ("time",) and ds[name].attrs["long_name"], name
+    assert ds["q"].attrs["long_name"] == "state q" and ds["dq"].attrs["units"] == "m/s"  # no declared roles here
+    assert not [k for k in ds.attrs if k.startswith("param_")]
+    assert ds["m"].dims == () and float(ds["m"]) == 1.5 and ds["m"].attrs["units"] == "kg"
+    assert ds["m"].attrs["kind"] == "parameter" and ds["m"].attrs["long_name"] == "mass"
+    assert ds["V"].attrs["units"] == "m/s" and ds["V"].attrs["speed_kmh"] == pytest.approx(27.7 * 3.6, rel=1e-15)
+    assert ds["V"].attrs["long_name"] == "vehicle speed, 99.72 km/h"
+    assert ds.attrs["title"].startswith("railsim run: 99.72 km/h (V = 27.7 m/s), aero none, contact S1002/60E1 1:40")
+    back = SimulationResult.load(r.save(tmp_path / "run.nc", outputs=True))
+    assert back.params == r.params and back.param_info["m"] == {"unit": "kg", "description": "mass", "source": ""}
+    assert back.state_descriptions == ["state q", "state dq", "state s"]
+    assert "title" not in back.attrs and "state_names" not in back.attrs  # made again when saved
+
+
+def test_a_parameter_named_like_a_state_or_output_is_refused():
+    r = hand_result()
+    r.params["YQ"] = 1.0
+    with pytest.raises(InputError, match="a parameter named 'YQ' and another variable of that name"):
+        r.to_xarray(outputs=True)
+    r.params.pop("YQ")
+    r.state_names = ["q", "d q", "s"]
+    with pytest.raises(InputError, match="cannot be empty or hold white space"):
+        r.to_xarray()
+
+
+@pytest.mark.parametrize("engine", ["scipy", "h5netcdf"])
+def test_files_of_the_old_layout_still_load(tmp_path, engine):
+    r = hand_result()
+    path = tmp_path / "old.nc"
+    old = old_layout(r)
+    old.to_netcdf(path, engine=engine)
+    with xr.open_dataset(path, engine=engine) as ds:
+        assert ds.sizes["state"] == 3 and len(ds.to_dataframe()) == 200 * 3 * 2  # what issue 25 was about
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ResultFileWarning)  # its checksum verifies
+        back = SimulationResult.load(path)
+    assert same_result(back, r) and back.state_units == r.state_units and back.event_index.tolist() == [0, 1]
+    assert back.param_info == {}  # the old layout has no units for parameters
+    del old.attrs[CHECKSUM_ATTR]
+    old.to_netcdf(tmp_path / "older.nc", engine=engine)
+    with pytest.warns(ResultFileWarning, match="no checksum"):
+        assert same_result(SimulationResult.load(tmp_path / "older.nc"), r)
+    # saved again, an old file gets the new layout with the same data
+    again = SimulationResult.load(back.save(tmp_path / "new.nc", outputs=True))
+    assert same_result(again, r) and "state" not in again.to_xarray().variables
+
+
+def test_a_file_without_its_state_names_is_damaged(tmp_path):
+    ds = hand_result().to_xarray()
+    del ds.attrs["state_names"]
+    ds.attrs[CHECKSUM_ATTR] = checksum(ds)
+    ds.to_netcdf(tmp_path / "x.nc", engine="scipy")
+    with pytest.raises(ResultFileError, match="a railsim result without the state names or the time variable"):
+        SimulationResult.load(tmp_path / "x.nc")
+    ds = hand_result().to_xarray()
+    ds.attrs["state_names"] = "q dq nothing"
+    ds.attrs[CHECKSUM_ATTR] = checksum(ds)
+    ds.to_netcdf(tmp_path / "y.nc", engine="scipy")
+    with pytest.raises(ResultFileError, match="not a consistent railsim result .nothing is not a floating-point"):
+        SimulationResult.load(tmp_path / "y.nc")

@@ -19,6 +19,17 @@ a railsim result, and one whose content no longer matches its checksum
 (written before railsim stored one) still loads, with a
 :class:`ResultFileWarning`: its data cannot be verified.
 
+The layout (:meth:`SimulationResult.to_xarray`; issue 25): every time series
+is a variable over ``time`` only (``to_dataframe()`` gives one row per output
+time): the states, in state order (file attribute ``state_names``), with
+``units``, ``long_name`` and their roles, and the output channels; each
+parameter is a 0-d variable of its name with ``units``, ``long_name`` and
+``source`` (``kind = "parameter"``; the speed ``V`` [m/s] with ``speed_kmh``);
+the file attribute ``title`` gives speed, aerodynamics, contact and track in
+one line.  Files written before (the states as a coordinate ``state``, the
+parameters as attributes ``param_<name>``) still load.
+:mod:`railsim.running.export` writes the time series as CSV.
+
 A run on track irregularities stores its track table (DESIGN §4): the
 coordinate ``track_distance`` [m] and the variables ``alignment`` [m],
 ``level`` [m] and ``cross_level`` [rad] over it (attribute
@@ -50,6 +61,7 @@ from railsim.errors import InputError, ResultFileError, UnknownNameError
 from railsim.model.output_channels import ROLE_FIELDS
 from railsim.model.state_roles import StateRoles, state_roles
 from railsim.model.track_input import IRREGULARITY_CHANNELS, TABLE_CHANNELS, TrackTable
+from railsim.units import kmh
 
 #: The file attribute holding the checksum of a result file (``sha256:<hex>``, see :func:`checksum`).
 CHECKSUM_ATTR = "railsim_checksum"
@@ -530,7 +542,7 @@ class SimulationResult:
             _refuse_clash({**data, **coords}, row["name"], "a parameter")
             attrs = {"units": row["unit"], "long_name": row["description"], "source": row["source"]}
             if row["name"] == SPEED_PARAM and row["unit"] == "m/s":
-                attrs["speed_kmh"] = row["value"] * 3.6
+                attrs["speed_kmh"] = kmh(row["value"])
             data[row["name"]] = ((), np.float64(row["value"]), {**attrs, "kind": "parameter"})
         attrs = {
             "title": self.title(),
@@ -1004,7 +1016,7 @@ def _state_description(info: dict, labels: dict[str, str], body_kinds: dict[str,
 
 def _kmh(v: float) -> str:
     """A speed ``v`` [m/s] in km/h as printed in descriptions (6 significant digits: 83.3333 m/s -> ``300``)."""
-    return f"{v * 3.6:.6g}"
+    return f"{kmh(v):.6g}"
 
 
 def _refuse_clash(data: dict, name: str, what: str) -> None:
