@@ -52,10 +52,17 @@ def cmd_critical_speed(args) -> int:
         for b, results in res.branches:
             curves += branch_curves(results.get("path"), results.get("shooting"), b.name)
         marks = [(res.speed, f"nonlinear {kmh(res.speed):.1f}")] if res.speed else []
+        # hunting is looked for from --start-kmh up to where it was found, then followed down to --min-kmh
+        searched = (from_kmh(args.min_kmh) if res.branches else from_kmh(args.start_kmh), res.start_speed)
         if res.linear_speed:
             marks.append((res.linear_speed, f"linear {kmh(res.linear_speed):.1f}"))
         plot_bifurcation(
-            curves, args.plot, states=model, marks=marks, title=f"{out['contact']}, {aero_phrase(args.aero)}"
+            curves,
+            args.plot,
+            states=model,
+            marks=marks,
+            title=f"{out['contact']}, {aero_phrase(args.aero)}",
+            speed_range=searched,
         )
     if args.json:
         print_json(out)
@@ -97,6 +104,7 @@ def cmd_bifurcation(args) -> int:
             marks=marks,
             title=f"{out['contact']}, {aero_phrase(args.aero)}",
             message=None if curves else "no hunting in the range: every disturbance decays",
+            speed_range=(speeds[0], speeds[-1]),
         )
     if args.json:
         print_json(out)

@@ -353,6 +353,8 @@ def unsteady_case(results: dict, speed_kmh: float, window: float, out: Path) -> 
         out / "combination_spectrum_y_w1.png",
         title=f"y_w1 at {speed_kmh:g} km/h: unsteady (blue) and steady (grey) loads (Figs. 11, 23)",
         reference=(steady.t[ref], steady.dof("y_w1")[ref], "steady loads"),
+        si_unit=state_units(unsteady).get("y_w1"),
+        name="y_w1",
     )
     forms = steady_unsteady_forms(steady, unsteady, window=window)
     plot_vibration_forms(forms.forms, out / "vibration_forms.png", title="Vibration forms (Figs. 17, 19)")

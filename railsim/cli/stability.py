@@ -36,7 +36,7 @@ def cmd_stability(args) -> int:
     if args.plot is not None:
         from railsim.plots.figures import plot_stability
 
-        plot_stability(report.sweep, args.plot, crit)
+        plot_stability(report.sweep, args.plot, crit, smoothed=report.smoothed)
     out = report.as_dict(plot=args.plot)
     if args.json:
         print_json(out)

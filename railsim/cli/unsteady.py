@@ -92,6 +92,7 @@ def critical_speed(args, model) -> int:
             states=model,
             marks=marks,
             title=f"{out['contact']}, unsteady loads (f_a = {out['f_a_hz']:g} Hz): self-excited amplitudes",
+            speed_range=(from_kmh(args.min_kmh), from_kmh(args.start_kmh)),
         )
     if args.json:
         print_json(out)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import os
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -176,6 +177,11 @@ def plot_time_histories(
     readable; right: the velocity against the state over the final
     ``window`` seconds (all of the run for None). Units per state from
     its model (:func:`state_units`, :func:`display_unit`: y [mm], ẏ [mm/s], angles [mrad]).
+    When the run holds its output channels (``simulate --outputs``), three
+    more rows (:data:`FORCE_ROWS`): the wheel loads Q [kN], the lateral wheel
+    forces Y [kN] and the quotients Y/Q [-] of both wheels of each leading
+    wheelset (:func:`leading_wheel_channels`), over the run and its last
+    ``zoom`` seconds, with their legend on the right.
 
     Parameters
     ----------
@@ -196,22 +202,24 @@ def plot_time_histories(
 
 
 @_figure_function
-def time_histories_figure(
-    result, names=None, window: float | None = None, *, zoom: float | None = 0.5
-):
+def time_histories_figure(result, names=None, window: float | None = None, *, zoom: float | None = 0.5):
     """The figure of :func:`plot_time_histories`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     roles = state_roles(result)
     names = roles.lateral() if names is None else tuple(names)
+    forces = leading_wheel_channels(result)
+    n_force = len(FORCE_ROWS) if forces else 0
     ncols = 3 if zoom else 2
     widths = [3, 2, 2] if zoom else [3, 2]
-    fig, axes = plt.subplots(
-        len(names),
+    nrows = len(names) + n_force
+    fig, all_axes = plt.subplots(
+        nrows,
         ncols,
-        figsize=(4.6 * ncols, 1.6 * len(names) + 1),
+        figsize=(4.6 * ncols, 1.6 * nrows + 1),
         squeeze=False,
         gridspec_kw={"width_ratios": widths},
     )
+    axes = all_axes[: len(names)]
     sel = result.window(window)
     near = result.window(zoom) if zoom else None
     si = roles.units
@@ -243,9 +251,85 @@ def time_histories_figure(
         axes[-1, -1].set_xlabel("state of each row (unit as on the left)")
     if window is not None:
         axes[0, -1].set_title(f"phase plot, last {window:g} s", fontsize=9)
+    if n_force:
+        _force_rows(result, forces, all_axes[len(names) :], near)
     fig.suptitle(_title(result))
     _finish(fig)
     return fig
+
+
+#: The wheel-force rows of :func:`plot_time_histories`: (output quantity, symbol, factor from SI, plot unit).
+FORCE_ROWS = (
+    ("wheel load", "Q", 1e-3, "kN"),
+    ("lateral wheel force", "Y", 1e-3, "kN"),
+    ("derailment quotient", "Y/Q", 1.0, "-"),
+)
+
+
+def leading_wheel_channels(result) -> dict[str, dict[tuple[str, str], int]]:
+    """Output columns of the wheels of the leading wheelsets, per quantity of :data:`FORCE_ROWS`.
+
+    The leading wheelset of each bogie (the first of its wheelsets in state
+    order; the first wheelset of a vehicle without bogies), from the model's
+    state roles; the columns from the channels' metadata
+    (:func:`railsim.model.output_channels.wheel_channels`), never their names.
+
+    Returns
+    -------
+    dict of str to dict
+        Quantity -> ((wheelset, side) -> column of ``result.y``), for the
+        quantities whose channels the run holds; empty when the run holds
+        no output channels or they do not say what they are.
+    """
+    from railsim.model.output_channels import wheel_channels
+
+    if getattr(result, "y", None) is None or not list(getattr(result, "output_names", [])):
+        return {}
+    roles = state_roles(result)
+    leading = [wheelsets[0] for _frame, wheelsets in roles.bogies if wheelsets] or list(roles.bodies("wheelset"))[:1]
+    out = {}
+    for quantity, *_ in FORCE_ROWS:
+        try:
+            cols = wheel_channels(result, quantity)
+        except InputError:
+            return {}
+        chosen = {key: j for key, j in cols.items() if key[0] in leading}
+        if chosen:
+            out[quantity] = chosen
+    return out
+
+
+def _force_rows(result, forces, rows, near) -> None:
+    """Draw the :data:`FORCE_ROWS` of :func:`plot_time_histories` into ``rows`` (axes, one row per quantity):
+    the run, its zoom (``near``: rows of the run, or None) and one legend for all rows on the right."""
+    wheelsets = list(dict.fromkeys(body for cols in forces.values() for body, _side in cols))
+    for axes, (quantity, symbol, factor, unit) in zip(rows, FORCE_ROWS, strict=True):
+        for (body, side), j in forces.get(quantity, {}).items():
+            style = {
+                "color": f"C{wheelsets.index(body)}",
+                "ls": "-" if side == "L" else "--",
+                "lw": 0.7,
+                "label": f"{'left' if side == 'L' else 'right'} wheel of {body}",
+            }
+            values = factor * np.asarray(result.y[:, j], dtype=float)
+            axes[0].plot(result.t, values, **style)
+            if near is not None:
+                axes[1].plot(result.t[near], values[near], **style)
+        label = f"{symbol} [{unit}]"
+        for ax in axes[:-1]:
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        if near is not None:
+            axes[0].axvspan(result.t[near][0], result.t[-1], color="0.85", lw=0)
+        axes[-1].axis("off")
+    for axes in rows:
+        for ax in axes[:-1]:
+            ax.set_xlabel("")
+    rows[-1][0].set_xlabel("t [s]")
+    if near is not None:
+        rows[-1][1].set_xlabel("t [s]")
+    handles, texts = rows[0][0].get_legend_handles_labels()
+    rows[0][-1].legend(handles, texts, loc="upper left", fontsize=8, frameon=False, title="wheel forces")
 
 
 def plot_sections(
@@ -383,7 +467,7 @@ def declutter_ticks(fig, rounds: int = 6) -> None:
                 locator = axis.get_major_locator()
                 if isinstance(locator, FixedLocator):
                     continue
-                n = max(2, len(labels) // 2 + 1)
+                n = max(2, int(0.7 * len(labels)))
                 if isinstance(locator, LogLocator):
                     axis.set_major_locator(LogLocator(base=10.0, numticks=n))
                 else:
@@ -391,15 +475,122 @@ def declutter_ticks(fig, rounds: int = 6) -> None:
                 changed = True
         if not changed:
             return
-        fig.tight_layout()
+        _layout(fig)
+
+
+def _layout(fig) -> None:
+    """Tight layout below the figure's title (matplotlib's tight layout does not keep the axes off it)."""
+    fig.tight_layout()
+    sup = fig._suptitle
+    if sup is None or not sup.get_text().strip():
+        return
+    box = sup.get_window_extent(fig.canvas.get_renderer())
+    top = (box.y0 - 0.4 * box.height) / fig.bbox.height
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, min(1.0, top)))
 
 
 def _finish(fig) -> None:
     """Lay ``fig`` out (tight layout, then tick labels thinned where they crowd, :func:`declutter_ticks`)."""
     fig.set_dpi(FIGURE_DPI)
-    fig.tight_layout()
+    _layout(fig)
     declutter_ticks(fig)
+    for place in getattr(fig, "_railsim_after_layout", ()):
+        place()
     fig._railsim_finished = True
+
+
+def _after_layout(fig, place) -> None:
+    """Run ``place()`` when ``fig`` is laid out (:func:`_finish`): for text placed by its size on the page."""
+    if not hasattr(fig, "_railsim_after_layout"):
+        fig._railsim_after_layout = []
+    fig._railsim_after_layout.append(place)
+
+
+#: Distances beyond an arrow's tip [px] and turns from its direction [deg] tried for its label, in this order.
+LABEL_RADII_PX = (4.0, 10.0, 18.0, 28.0, 40.0, 55.0)
+LABEL_TURNS_DEG = (0.0, 35.0, -35.0, 70.0, -70.0, 110.0, -110.0, 150.0, -150.0, 180.0)
+
+
+def place_arrow_labels(ax, items, *, fontsize: float = 7.0) -> list:
+    """Label the tips of arrows drawn from the origin of ``ax`` so that no two labels overlap.
+
+    Each label goes to the first position (beyond its tip by
+    :data:`LABEL_RADII_PX`, turned from the arrow's direction by
+    :data:`LABEL_TURNS_DEG`) that lies inside the axes and clear of the
+    labels already placed and of the legend; longer arrows are labelled
+    first. A label away from its tip is joined to it by a thin leader line;
+    one that finds no free place goes just beyond its tip. Tips outside the
+    axes' view get no label. Call it once the axes are laid out
+    (:func:`_after_layout`): positions are in pixels of the page.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The vector diagram, limits set.
+    items : sequence of (complex, str, colour)
+        Tip in data units (Re, Im), label, colour.
+    fontsize : float
+        Label size [pt].
+
+    Returns
+    -------
+    list of matplotlib.text.Text
+        The labels drawn.
+    """
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    ax.apply_aspect()
+    frame = ax.get_window_extent(renderer)
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    taken = []
+    legend = ax.get_legend()
+    if legend is not None:
+        taken.append(legend.get_window_extent(renderer))
+    origin = ax.transData.transform((0.0, 0.0))
+    out = []
+    for z, text, colour in sorted(items, key=lambda it: -abs(it[0])):
+        if not (x0 <= z.real <= x1 and y0 <= z.imag <= y1):
+            continue
+        tip = ax.transData.transform((z.real, z.imag))
+        d = tip - origin
+        heading = float(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1.0 else 0.0
+        label = ax.text(0.0, 0.0, text, color=colour, fontsize=fontsize, ha="center", va="center")
+        size = label.get_window_extent(renderer)
+        w, h = size.width + 2.0, size.height + 2.0
+        best = None
+        for radius in LABEL_RADII_PX:
+            for turn in LABEL_TURNS_DEG:
+                a = heading + np.radians(turn)
+                u = np.array([np.cos(a), np.sin(a)])
+                # the label's centre so that its box starts ``radius`` beyond the tip along u
+                reach = radius + 0.5 * min(w / max(abs(u[0]), 1e-9), h / max(abs(u[1]), 1e-9))
+                c = tip + reach * u
+                box = (c[0] - w / 2, c[1] - h / 2, c[0] + w / 2, c[1] + h / 2)
+                inside = box[0] >= frame.x0 and box[2] <= frame.x1 and box[1] >= frame.y0 and box[3] <= frame.y1
+                if best is None:
+                    best = (c, box, radius)
+                if inside and not any(_boxes_meet(box, t) for t in taken):
+                    best = (c, box, radius)
+                    break
+            else:
+                continue
+            break
+        c, box, radius = best
+        xy = ax.transData.inverted().transform(c)
+        label.set_position((float(xy[0]), float(xy[1])))
+        label.set_clip_on(True)
+        if radius > LABEL_RADII_PX[1]:
+            ax.plot([z.real, xy[0]], [z.imag, xy[1]], "-", color="0.6", lw=0.4, zorder=1)
+        taken.append(box)
+        out.append(label)
+    return out
+
+
+def _boxes_meet(a, b) -> bool:
+    """Whether two boxes, (x0, y0, x1, y1) tuples or matplotlib Bboxes [px], overlap."""
+    ax0, ay0, ax1, ay1 = a if isinstance(a, tuple) else (a.x0, a.y0, a.x1, a.y1)
+    bx0, by0, bx1, by1 = b if isinstance(b, tuple) else (b.x0, b.y0, b.x1, b.y1)
+    return ax0 < bx1 and bx0 < ax1 and ay0 < by1 and by0 < ay1
 
 
 def _save(fig, plt, path: str | Path) -> Path:
@@ -420,7 +611,9 @@ def _save(fig, plt, path: str | Path) -> Path:
     return path
 
 
-def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) -> Path:
+def plot_stability(
+    sweep, path: str | Path, critical=None, max_modes: int = 12, *, smoothed=None, max_hz: float | None = None
+) -> Path:
     """Root locus, damping ratios and frequencies versus speed, and the critical mode shape.
 
     Six panels: (a) the root locus (Re s against Im s / 2π) of the drawn
@@ -430,11 +623,16 @@ def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) 
     (d, e) the critical mode shape as vector diagrams, translations [mm] and
     rotations [mrad] of one eigenvector scaled so that its largest
     translation is 1 mm (so the two panels compare: a rotation of 1 mrad per
-    mm), phases relative to that translation; (f) the legend. The modes drawn
+    mm), phases relative to that translation; (f) the legend, and below it
+    the sweep's note (e.g. where the equilibrium was lost) in small wrapped
+    text (the title says only where the sweep stopped). The modes drawn
     are the ``max_modes`` oscillatory tracked modes with the smallest damping
-    ratio anywhere in the sweep, each in its own colour and labelled by its
+    ratio anywhere in the sweep below ``max_hz``, each in its own colour and labelled by its
     dominant DOFs (:func:`railsim.stability.linear.label_mode`) and its frequency
-    where it is least damped.
+    where it is least damped. Points of a mode above ``max_hz`` are left out
+    of every panel, and real (non-oscillatory) points out of (b) and (c),
+    whose damping ratio 1 says nothing; (b) spans the damping ratios drawn up
+    to :data:`DAMPING_VIEW_TOP`, zero always in view.
 
     Parameters
     ----------
@@ -446,17 +644,46 @@ def plot_stability(sweep, path: str | Path, critical=None, max_modes: int = 12) 
         The linear critical speed and its mode (panels d and e; marked in a–c).
     max_modes : int
         Most tracked modes drawn.
+    smoothed : railsim.stability.linear.CriticalSpeed or float, optional
+        The linear critical speed on the smoothed contact table (or its speed
+        [m/s]): a dashed vertical line in (b) and (c), where the least-damped
+        mode of the smoothed linearisation crosses zero damping.
+    max_hz : float, optional
+        Highest damped frequency drawn [Hz]; by default :data:`HUNTING_BAND_HZ`
+        (the kinematic and hunting modes).
     """
-    return _save(stability_figure(sweep, critical=critical, max_modes=max_modes), _pyplot(), path)
+    fig = stability_figure(sweep, critical=critical, max_modes=max_modes, smoothed=smoothed, max_hz=max_hz)
+    return _save(fig, _pyplot(), path)
+
+
+#: Highest damped frequency drawn in the stability figure [Hz]: the kinematic and hunting modes of a rail vehicle
+#: lie below; above are wheelset modes stiffened by the contact and artefacts of contact-geometry jumps.
+HUNTING_BAND_HZ = 30.0
+#: Highest damping ratio in view in the stability figure's damping panel (the least-damped modes matter).
+DAMPING_VIEW_TOP = 0.5
+
+
+def _band(s: np.ndarray, max_hz: float | None, *, oscillatory: bool = False) -> np.ndarray:
+    """Mask of the eigenvalues ``s`` [1/s] at or below ``max_hz`` [Hz] (all for None); with ``oscillatory``
+    also above :data:`OSCILLATORY_HZ`."""
+    f = np.abs(np.asarray(s).imag) / (2 * np.pi)
+    keep = np.ones(f.shape, dtype=bool) if max_hz is None else f <= max_hz
+    return keep & (f > OSCILLATORY_HZ) if oscillatory else keep
+
+
+def _masked(values: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """``values`` as floats with NaN where not ``keep`` (matplotlib leaves a gap there)."""
+    return np.where(keep, np.asarray(values, dtype=float), np.nan)
 
 
 @_figure_function
-def stability_figure(sweep, critical=None, max_modes: int = 12):
+def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None, max_hz: float | None = None):
     """The figure of :func:`plot_stability`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
-    modes = least_damped_modes(sweep, max_modes)
+    band = HUNTING_BAND_HZ if max_hz is None else float(max_hz)
+    modes = least_damped_modes(sweep, max_modes, max_hz=band)
     colours = distinct_colours(len(modes))
-    labels = mode_labels(sweep, modes)
+    labels = mode_labels(sweep, modes, max_hz=band)
     speeds_kmh = kmh(np.asarray(sweep.values, dtype=float))
     fig, axes = plt.subplots(2, 3, figsize=(16, 9.2))
     locus, damping, freq, trans, rot, legend = axes.ravel()
@@ -464,30 +691,51 @@ def stability_figure(sweep, critical=None, max_modes: int = 12):
         s = sweep.track(m)
         f = np.abs(s.imag) / (2 * np.pi)
         zeta = -s.real / np.maximum(np.abs(s), 1e-300)
-        locus.plot(s.real, f, "-", color=colour, lw=1.1, label=label)
-        locus.plot(s.real[0], f[0], "o", color=colour, mfc="white", ms=4)
-        locus.plot(s.real[-1], f[-1], "o", color=colour, ms=4)
-        damping.plot(speeds_kmh, zeta, "-", color=colour, lw=1.1)
-        freq.plot(speeds_kmh, f, "-", color=colour, lw=1.1)
-    xlim, ylim = root_locus_limits(sweep, modes)
+        keep, osc = _band(s, band), _band(s, band, oscillatory=True)
+        re = _masked(s.real, keep)
+        locus.plot(re, _masked(f, keep), "-", color=colour, lw=1.1, label=label)
+        locus.plot(re[0], f[0], "o", color=colour, mfc="white", ms=4)
+        locus.plot(re[-1], f[-1], "o", color=colour, ms=4)
+        damping.plot(speeds_kmh, _masked(zeta, osc), "-", color=colour, lw=1.1)
+        freq.plot(speeds_kmh, _masked(f, osc), "-", color=colour, lw=1.1)
+    xlim, ylim = root_locus_limits(sweep, modes, max_hz=band)
     locus.axvline(0.0, color="k", lw=0.6)
     locus.set(xlim=xlim, ylim=ylim, xlabel="Re s [1/s]", ylabel="Im s / 2π [Hz]")
     locus.set_title(f"(a) root locus, {speeds_kmh[0]:.0f} (○) to {speeds_kmh[-1]:.0f} km/h (●)", fontsize=10)
     damping.axhline(0.0, color="k", lw=0.6)
-    damping.set(xlabel="speed [km/h]", ylabel="damping ratio −Re s / |s| [-]", ylim=_damping_limits(sweep, modes))
-    damping.set_title("(b) damping ratio", fontsize=10)
+    damping.set(
+        xlabel="speed [km/h]", ylabel="damping ratio −Re s / |s| [-]", ylim=_damping_limits(sweep, modes, max_hz=band)
+    )
+    damping.set_title(f"(b) damping ratio, modes up to {band:g} Hz", fontsize=10)
     freq.set(xlabel="speed [km/h]", ylabel="damped frequency [Hz]", ylim=(0.0, ylim[1]))
     freq.set_title("(c) frequency", fontsize=10)
     for ax in (locus, damping, freq):
         ax.grid(alpha=0.3)
+    marks = []
     if critical is not None:
         s_c = critical.point.eigenvalues[0]
         locus.plot(s_c.real, abs(s_c.imag) / (2 * np.pi), "*", color="k", ms=10, label="critical mode")
+        marks.append((kmh(critical.speed), ":", f"linear {kmh(critical.speed):.1f} km/h"))
+    if smoothed is not None:
+        v = kmh(float(getattr(smoothed, "speed", smoothed)))
+        marks.append((v, "--", f"smoothed table {v:.1f} km/h"))
+    x0, x1 = damping.get_xlim()
+    for k, (v, style, text) in enumerate(marks):
         for ax in (damping, freq):
-            ax.axvline(kmh(critical.speed), color="k", ls=":", lw=0.9)
-        damping.text(
-            kmh(critical.speed), damping.get_ylim()[1], f" {kmh(critical.speed):.1f} km/h", fontsize=8, va="top"
+            ax.axvline(v, color="k", ls=style, lw=0.9)
+        right = (v - x0) > 0.6 * (x1 - x0)  # the label on the side with room
+        damping.annotate(
+            text,
+            (v, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(-3 if right else 3, -3 - 11 * k),
+            textcoords="offset points",
+            fontsize=8,
+            ha="right" if right else "left",
+            va="top",
+            bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
         )
+    if critical is not None:
         _mode_shape_panels(trans, rot, critical)
     else:
         trans.axis("off")
@@ -497,14 +745,31 @@ def stability_figure(sweep, critical=None, max_modes: int = 12):
     legend.legend(
         handles,
         texts,
-        loc="center",
+        loc="upper center",
         fontsize=8,
         frameon=False,
-        title="tracked modes: dominant DOFs (frequency where least damped)",
+        title=f"tracked modes up to {band:g} Hz: dominant DOFs (frequency where least damped)",
+        title_fontsize=8,
     )
-    fig.suptitle(f"Linear stability versus speed{sweep_note(sweep)}")
+    note = getattr(sweep, "note", "")
+    if note:
+        legend.text(
+            0.0, 0.0, textwrap.fill(f"note: {note}", 95), transform=legend.transAxes, fontsize=6.5, va="bottom",
+            color="0.25",
+        )
+    fig.suptitle(f"Linear stability versus speed{short_sweep_note(sweep)}")
     _finish(fig)
     return fig
+
+
+def short_sweep_note(sweep) -> str:
+    """Title suffix saying where the sweep stopped (``" (sweep stopped at 620 km/h)"``), empty when it did not."""
+    stopped = getattr(sweep, "stopped_at", None)
+    if stopped is not None and getattr(sweep, "param", "V") == "V":
+        return f" (sweep stopped at {kmh(float(stopped)):.0f} km/h)"
+    if stopped is not None:
+        return f" (sweep stopped at {sweep.param} = {float(stopped):g})"
+    return " (sweep stopped early)" if getattr(sweep, "note", "") else ""
 
 
 def sweep_note(sweep) -> str:
@@ -519,25 +784,28 @@ OSCILLATORY_HZ = 0.05
 ROOT_LOCUS_CORE = 4
 
 
-def least_damped_modes(sweep, max_modes: int = 12) -> list[int]:
+def least_damped_modes(sweep, max_modes: int = 12, *, max_hz: float | None = None) -> list[int]:
     """Tracked oscillatory modes (frequency above :data:`OSCILLATORY_HZ` somewhere), least damped first.
 
     Ranked by their smallest damping ratio −Re s / |s| over the sweep; the
-    first ``max_modes``. When no mode oscillates, the real modes with the
-    largest real part.
+    first ``max_modes``. With ``max_hz`` [Hz] only the points at or below it
+    count (a mode with none there is left out). When no mode oscillates, the
+    real modes with the largest real part.
     """
     n = sweep.tracks.shape[1]
     tracks = [sweep.track(m) for m in range(n)]
-    osc = [m for m in range(n) if np.max(np.abs(tracks[m].imag)) / (2 * np.pi) > OSCILLATORY_HZ]
+    bands = [_band(tracks[m], max_hz, oscillatory=True) for m in range(n)]
+    osc = [m for m in range(n) if bands[m].any()]
     if osc:
-        zeta = {m: float(np.min(-tracks[m].real / np.maximum(np.abs(tracks[m]), 1e-300))) for m in osc}
+        zeta = {m: float(np.min((-tracks[m].real / np.maximum(np.abs(tracks[m]), 1e-300))[bands[m]])) for m in osc}
         return sorted(osc, key=lambda m: zeta[m])[:max_modes]
     return sorted(range(n), key=lambda m: -float(np.max(tracks[m].real)))[:max_modes]
 
 
-def mode_labels(sweep, modes) -> list[str]:
+def mode_labels(sweep, modes, *, max_hz: float | None = None) -> list[str]:
     """Unique legend labels: the dominant DOFs of each mode (:func:`railsim.stability.linear.label_mode`) and its
-    frequency [Hz] and the speed [km/h] where it is least damped.
+    frequency [Hz] and the speed [km/h] where it is least damped (among its points at or below ``max_hz`` [Hz]
+    when given and it has any).
 
     Near-degenerate pairs (e.g. the front and rear bogie versions of one
     mode) get more digits of the frequency until the labels differ, then a
@@ -548,7 +816,9 @@ def mode_labels(sweep, modes) -> list[str]:
     out: list[str] = []
     for m in modes:
         s = sweep.track(m)
-        i = int(np.argmin(-s.real / np.maximum(np.abs(s), 1e-300)))
+        zeta = -s.real / np.maximum(np.abs(s), 1e-300)
+        keep = _band(s, max_hz, oscillatory=True)
+        i = int(np.argmin(np.where(keep, zeta, np.inf))) if keep.any() else int(np.argmin(zeta))
         text = label_mode(sweep.points[i], int(sweep.tracks[i, m]))
         kind, sep, dofs = text.partition(": ")
         dofs = dofs if sep else text
@@ -575,30 +845,43 @@ def distinct_colours(n: int) -> list:
     return [matplotlib.colormaps["hsv"](k / n) for k in range(n)]
 
 
-def root_locus_limits(sweep, modes, core: int = ROOT_LOCUS_CORE) -> tuple[tuple[float, float], tuple[float, float]]:
+def root_locus_limits(
+    sweep, modes, core: int = ROOT_LOCUS_CORE, *, max_hz: float | None = None
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits of the root locus: (Re s [1/s], Im s / 2π [Hz]).
 
     The real axis spans the real parts over the sweep of the first ``core``
     of ``modes`` (the least damped), [lo, hi] with hi ≥ 0, widened by its
     width w = hi − lo to [lo − w, hi + w/4]; more damped parts of the other
     modes run off the left edge. The imaginary axis spans 0 to 1.1 times the
-    largest frequency of ``modes``.
+    largest frequency of ``modes``. With ``max_hz`` [Hz] only the points at
+    or below it count.
     """
     if not modes:
         return (-1.0, 1.0), (0.0, 1.0)
-    re = np.concatenate([sweep.track(m).real for m in modes[:core]])
+    tracks = [np.asarray(sweep.track(m)) for m in modes]
+    tracks = [s[_band(s, max_hz)] for s in tracks]
+    re = np.concatenate([s.real for s in tracks[:core]] + [np.zeros(0)])
+    if re.size == 0:
+        return (-1.0, 1.0), (0.0, 1.0)
     lo, hi = float(np.min(re)), max(float(np.max(re)), 0.0)
     width = max(hi - lo, 1e-6 * max(abs(lo), 1.0), 1e-12)
-    f_top = max(float(np.max(np.abs(sweep.track(m).imag))) for m in modes) / (2 * np.pi)
+    f_top = max((float(np.max(np.abs(s.imag))) for s in tracks if s.size), default=0.0) / (2 * np.pi)
     return (lo - width, hi + 0.25 * width), (0.0, 1.1 * f_top if f_top > 0 else 1.0)
 
 
-def _damping_limits(sweep, modes) -> tuple[float, float]:
-    """Damping ratios of ``modes`` with a margin, 0 always in view."""
-    if not modes:
+def _damping_limits(sweep, modes, *, max_hz: float | None = None) -> tuple[float, float]:
+    """Damping ratios of ``modes`` (their oscillatory points at or below ``max_hz`` [Hz]) with a margin, up to
+    :data:`DAMPING_VIEW_TOP`, 0 always in view."""
+    z = [np.zeros(0)]
+    for m in modes:
+        s = np.asarray(sweep.track(m))
+        keep = _band(s, max_hz, oscillatory=True)
+        z.append((-s.real / np.maximum(np.abs(s), 1e-300))[keep])
+    zeta = np.concatenate(z)
+    if zeta.size == 0:
         return -0.1, 1.0
-    z = np.concatenate([-(s := sweep.track(m)).real / np.maximum(np.abs(s), 1e-300) for m in modes])
-    lo, hi = min(float(np.min(z)), 0.0), max(float(np.max(z)), 0.0)
+    lo, hi = min(float(np.min(zeta)), 0.0), min(max(float(np.max(zeta)), 0.0), DAMPING_VIEW_TOP)
     pad = 0.08 * max(hi - lo, 1e-3)
     return lo - pad, hi + pad
 
@@ -644,12 +927,10 @@ def _mode_shape_panels(trans_ax, rot_ax, critical) -> None:
         items = [(n, z) for n, z in shape.items() if si.get(n) == kind]
         top = max((abs(z) for _, z in items), default=0.0)
         lim = 1.2 * (top or 1.0)
-        for n, z in items:
-            if abs(z) < 0.02 * top:
-                continue
+        drawn = [(z, n, "k") for n, z in items if abs(z) >= 0.02 * top]
+        for z, _n, _c in drawn:
             ax.annotate("", xy=(z.real, z.imag), xytext=(0, 0), arrowprops={"arrowstyle": "->", "lw": 0.8})
-            tip = z * (1 + 0.06 * lim / abs(z))
-            ax.text(tip.real, tip.imag, n, fontsize=7, ha="center", va="center")
+        _after_layout(ax.figure, functools.partial(place_arrow_labels, ax, drawn))
         ax.axhline(0.0, color="0.6", lw=0.5)
         ax.axvline(0.0, color="0.6", lw=0.5)
         ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel=f"Re [{unit}]", ylabel=f"Im [{unit}]")
@@ -693,7 +974,15 @@ def branch_curves(path=None, shoot=None, label: str = "") -> list[dict]:
 
 
 def plot_bifurcation(
-    curves, path: str | Path, *, states, equilibrium=None, marks=(), title: str = "", message: str | None = None
+    curves,
+    path: str | Path,
+    *,
+    states,
+    equilibrium=None,
+    marks=(),
+    title: str = "",
+    message: str | None = None,
+    speed_range: tuple[float, float] | None = None,
 ) -> Path:
     """Lateral amplitudes versus speed, stable parts solid and unstable parts dashed (paper, Fig. 8).
 
@@ -714,15 +1003,37 @@ def plot_bifurcation(
     marks : sequence of (speed [m/s], label)
         Vertical lines, e.g. the nonlinear critical speed.
     message : str, optional
-        Written across the panels, e.g. why there are no curves (no figure is empty without a word).
+        Written across the panels, e.g. why there are no curves (no figure is empty without a word); without
+        curves and message, "no limit cycle found in A–B km/h" (``speed_range``).
+    speed_range : (float, float), optional
+        The speeds searched or swept [m/s]: the speed axis spans at least them
+        (a figure without curves shows the range that was searched).
+
+    Each panel's legend (its DOFs; in the first also the line styles) sits
+    below the panel, off the data and the marks' labels.
     """
-    fig = bifurcation_figure(curves, states=states, equilibrium=equilibrium, marks=marks, title=title, message=message)
+    fig = bifurcation_figure(
+        curves,
+        states=states,
+        equilibrium=equilibrium,
+        marks=marks,
+        title=title,
+        message=message,
+        speed_range=speed_range,
+    )
     return _save(fig, _pyplot(), path)
 
 
 @_figure_function
 def bifurcation_figure(
-    curves, *, states, equilibrium=None, marks=(), title: str = "", message: str | None = None
+    curves,
+    *,
+    states,
+    equilibrium=None,
+    marks=(),
+    title: str = "",
+    message: str | None = None,
+    speed_range: tuple[float, float] | None = None,
 ):
     """The figure of :func:`plot_bifurcation`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
@@ -754,88 +1065,224 @@ def bifurcation_figure(
             ax.plot(np.where(st_eq, v_eq, np.nan), np.zeros_like(v_eq), "k-", lw=1.0)
             ax.plot(np.where(~st_eq, v_eq, np.nan), np.zeros_like(v_eq), "k--", lw=1.0)
         ax.set_ylim(bottom=0.0)
+        if speed_range is not None:
+            lo, hi = sorted(kmh(np.asarray(speed_range, dtype=float)))
+            x0, x1 = ax.get_xlim() if (curves or equilibrium is not None) else (lo, hi)
+            pad = 0.02 * (hi - lo)
+            ax.set_xlim(min(x0, lo - pad), max(x1, hi + pad))
+        x0, x1 = ax.get_xlim()
         for k, (speed, label) in enumerate(sorted(marks, key=lambda m: m[0])):  # labels one below the other
-            ax.axvline(kmh(speed), color="0.5", lw=0.8, ls=":")
-            ax.text(kmh(speed), ax.get_ylim()[1] * (0.95 - 0.07 * k), f" {label}", fontsize=7, va="top", color="0.3")
+            v = kmh(speed)
+            right = (v - x0) > 0.7 * (x1 - x0)  # the label on the side with room
+            ax.axvline(v, color="0.5", lw=0.8, ls=":")
+            ax.annotate(
+                label,
+                (v, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(-2 if right else 2, -3 - 10 * k),
+                textcoords="offset points",
+                fontsize=7,
+                va="top",
+                ha="right" if right else "left",
+                color="0.3",
+            )
         if message or not curves:
+            if message is None and speed_range is not None:
+                message = f"no limit cycle found in {lo:.0f}–{hi:.0f} km/h"
             ax.text(0.5, 0.5, message or "no hunting branch", transform=ax.transAxes, ha="center", va="center",
                     fontsize=9, color="0.3", wrap=True)
         ax.set(xlabel="speed [km/h]", ylabel=f"lateral amplitude [{display_unit(si.get(dofs[0]))[1]}]", title=panel)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
     axes[0].plot([], [], "k-", label="stable")
     axes[0].plot([], [], "k--", label="unstable")
     axes[0].plot([], [], "ko", mfc="none", ms=3.5, label="simulation")
-    axes[0].legend(fontsize=7, loc="best")
+    for ax in axes:
+        handles, texts = ax.get_legend_handles_labels()
+        ax.legend(
+            handles, texts, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=min(4, len(texts)),
+            frameon=False,
+        )
     fig.suptitle(title or "Hunting amplitudes versus speed")
     _finish(fig)
     return fig
 
 
-def plot_combination_spectrum(t, signal, peaks, path: str | Path, *, title: str = "", reference=None) -> Path:
+def plot_combination_spectrum(
+    t,
+    signal,
+    peaks,
+    path: str | Path,
+    *,
+    title: str = "",
+    reference=None,
+    si_unit: str | None = None,
+    name: str = "",
+) -> Path:
     """Amplitude spectrum on log–log axes with its combination peaks labelled (paper, Figs. 11 and 23).
+
+    The peaks are marked at their frequency and amplitude; their labels
+    (p·f_u + q·f_a, or the frequency when unmatched) sit in rows along the
+    top, joined to their peaks by leader lines, the largest peaks first, each
+    in the highest row where it overlaps no other label; a label that finds
+    no free row is left out (its peak stays marked, and a note in the
+    corner counts them).
 
     Parameters
     ----------
     t, signal : array_like
-        Uniform sample times [s] and samples (any unit; the axis shows that unit).
+        Uniform sample times [s] and samples [SI unit ``si_unit``].
     peaks : sequence of railsim.analysis.CombinationPeak
-        Rows of :func:`railsim.analysis.combination_peaks`, each marked at its
-        frequency [Hz] and amplitude and labelled p·f_u + q·f_a (its frequency if unmatched).
+        Rows of :func:`railsim.analysis.combination_peaks` (amplitudes [SI]).
     path : path
         The PNG to write.
+    title : str
+        The axes' title.
     reference : (t, signal, label), optional
-        A second spectrum drawn in grey, e.g. the steady-load case.
+        A second spectrum drawn in grey, e.g. the steady-load case (same unit).
+    si_unit : str, optional
+        The signal's SI unit (``m``, ``rad``, ...): drawn in its plot unit
+        (:func:`display_unit`: mm, mrad); without it the axis says the signal's unit is unknown.
+    name : str
+        What the signal is, for the axis label (e.g. ``y_w1``).
     """
-    return _save(combination_spectrum_figure(t, signal, peaks, title=title, reference=reference), _pyplot(), path)
+    fig = combination_spectrum_figure(
+        t, signal, peaks, title=title, reference=reference, si_unit=si_unit, name=name
+    )
+    return _save(fig, _pyplot(), path)
+
+
+#: Rows of the peak labels of the combination spectrum (axes fraction of their top edges), highest first.
+PEAK_LABEL_ROWS = (0.97, 0.91, 0.85, 0.79, 0.73)
 
 
 @_figure_function
-def combination_spectrum_figure(t, signal, peaks, *, title: str = "", reference=None):
+def combination_spectrum_figure(
+    t, signal, peaks, *, title: str = "", reference=None, si_unit: str | None = None, name: str = ""
+):
     """The figure of :func:`plot_combination_spectrum`: laid out, unsaved (its arguments but ``path``)."""
     from railsim.analysis import spectrum
 
     plt = _pyplot()
+    factor, unit = display_unit(si_unit)
     fig, ax = plt.subplots(figsize=(8, 4.8))
     curves = [] if reference is None else [(reference[0], reference[1], reference[2], "0.55")]  # underneath
     curves.append((t, signal, "unsteady load" if reference is not None else None, "C0"))
     for tt, yy, label, colour in curves:
-        f, a = spectrum(np.asarray(tt), np.asarray(yy))
+        f, a = spectrum(np.asarray(tt), factor * np.asarray(yy, dtype=float))
         ok = (f > 0) & (a > 0)
         ax.loglog(f[ok], a[ok], lw=0.8, color=colour, label=label)
-    marks = sorted(peaks, key=lambda pk: pk.frequency)
+    marks = [(pk.frequency, factor * pk.amplitude, pk) for pk in peaks]
     lo, hi = ax.get_ylim()
-    top = max([hi] + [pk.amplitude for pk in marks])
+    top = max([hi] + [a for _, a, _ in marks])
     ax.set_ylim(lo, lo * (top / lo) ** (1 / 0.72))  # the top 28 % for the labels
-    fig.tight_layout()
-    # labels in rows along the top, side by side where they fit, joined to their peaks by leader lines
-    to_pt = 72.0 / fig.dpi
-    right_edge: list[float] = []  # per row, the right end of its last label [pt]
-    for pk in marks:
-        text = pk.label if pk.p is not None else f"{pk.frequency:.2f} Hz"
-        x_pt = ax.transData.transform((pk.frequency, pk.amplitude))[0] * to_pt
-        half = 0.3 * 7 * len(text) + 2.0
-        row = next((k for k, r in enumerate(right_edge) if r < x_pt - half), len(right_edge))
-        if row == len(right_edge):
-            right_edge.append(-np.inf)
-        right_edge[row] = x_pt + half
-        ax.plot(pk.frequency, pk.amplitude, "v", color="C3", ms=4, zorder=3)
-        ax.annotate(
-            text,
-            (pk.frequency, pk.amplitude),
-            xytext=(pk.frequency, 0.97 - 0.055 * (row % 5)),
-            textcoords=("data", "axes fraction"),
-            fontsize=7,
-            ha="center",
-            va="top",
-            arrowprops={"arrowstyle": "-", "lw": 0.4, "color": "0.5", "shrinkA": 1, "shrinkB": 4},
-        )
-    ax.set(xlabel="frequency [Hz]", ylabel="amplitude", title=title or "Spectrum and combination frequencies")
+    for f, a, _ in marks:
+        ax.plot(f, a, "v", color="C3", ms=4, zorder=3)
+    what = f"amplitude of {name}" if name else "amplitude"
+    ylabel = f"{what} [{unit}]" if unit else f"{what} [unit of the signal]"
+    ax.set(xlabel="frequency [Hz]", ylabel=ylabel, title=title or "Spectrum and combination frequencies")
     ax.grid(alpha=0.3, which="both")
     if reference is not None:
         ax.legend(fontsize=8, loc="center left")
+    _after_layout(fig, functools.partial(_label_peaks, ax, marks))
     _finish(fig)
     return fig
+
+
+#: Horizontal shifts of a peak label from its peak tried in each row, in label widths (0: centred on it).
+PEAK_LABEL_SHIFTS = (0.0, 0.6, -0.6, 1.2, -1.2)
+
+
+def _label_peaks(ax, marks) -> None:
+    """Peak labels of :func:`plot_combination_spectrum`: in :data:`PEAK_LABEL_ROWS`, centred on the peak or
+    shifted aside (:data:`PEAK_LABEL_SHIFTS`), none overlapping another label or crossing a leader line."""
+    from matplotlib.text import Text
+
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    frame = ax.get_window_extent(renderer)
+    to_pt = 72.0 / fig.dpi
+    boxes, leaders = [], []
+    legend = ax.get_legend()
+    if legend is not None:
+        boxes.append(legend.get_window_extent(renderer))
+    left_out = 0
+    for f, a, pk in sorted(marks, key=lambda m: -m[1]):
+        text = pk.label if pk.p is not None else f"{f:.2f} Hz"
+        peak = ax.transData.transform((f, a))
+        probe = ax.text(0.0, 0.0, text, fontsize=7, transform=None)
+        size = Text.get_window_extent(probe, renderer)
+        probe.remove()
+        w, h = size.width + 3.0, size.height + 2.0
+        chosen = None
+        for row in PEAK_LABEL_ROWS:
+            top = frame.y0 + row * frame.height
+            for shift in PEAK_LABEL_SHIFTS:
+                cx = peak[0] + shift * w
+                box = (cx - w / 2, top - h, cx + w / 2, top)
+                leader = ((cx, top - h), (peak[0], peak[1]))
+                if box[0] < frame.x0 or box[2] > frame.x1 or peak[1] > box[1]:
+                    continue
+                blocked = any(_boxes_meet(box, b) or _segment_meets_box(leader, b) for b in boxes) or any(
+                    _segment_meets_box(s, box) or _segments_cross(leader, s) for s in leaders
+                )
+                if blocked:
+                    continue
+                chosen = (cx, top, box, leader)
+                break
+            if chosen is not None:
+                break
+        if chosen is None:
+            left_out += 1
+            continue
+        cx, top, box, leader = chosen
+        ax.annotate(
+            text,
+            (f, a),
+            xytext=((cx - peak[0]) * to_pt, (top - peak[1]) * to_pt),
+            textcoords="offset points",
+            fontsize=7,
+            ha="center",
+            va="top",
+            arrowprops={"arrowstyle": "-", "lw": 0.4, "color": "0.5", "shrinkA": 0, "shrinkB": 4},
+        )
+        boxes.append(box)
+        leaders.append(leader)
+    if left_out:
+        ax.text(0.99, 0.02, f"{left_out} peak{'s' if left_out > 1 else ''} marked but not labelled (no room)",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.4")
+
+
+def _segment_meets_box(segment, box) -> bool:
+    """Whether the segment ((x0, y0), (x1, y1)) [px] passes through the box (x0, y0, x1, y1) or a Bbox
+    (Liang–Barsky clipping)."""
+    bx0, by0, bx1, by1 = box if isinstance(box, tuple) else (box.x0, box.y0, box.x1, box.y1)
+    (x0, y0), (x1, y1) = segment
+    dx, dy = x1 - x0, y1 - y0
+    lo, hi = 0.0, 1.0
+    for p, q in ((-dx, x0 - bx0), (dx, bx1 - x0), (-dy, y0 - by0), (dy, by1 - y0)):
+        if p == 0.0:
+            if q < 0.0:
+                return False
+            continue
+        r = q / p
+        if p < 0.0:
+            lo = max(lo, r)
+        else:
+            hi = min(hi, r)
+        if lo > hi:
+            return False
+    return hi - lo > 1e-9
+
+
+def _segments_cross(a, b) -> bool:
+    """Whether two segments ((x0, y0), (x1, y1)) [px] cross (touching ends do not count)."""
+    (p1, p2), (p3, p4) = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+
+    def side(o, p, q) -> float:
+        return float((p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]))
+
+    d1, d2, d3, d4 = side(p3, p4, p1), side(p3, p4, p2), side(p1, p2, p3), side(p1, p2, p4)
+    return d1 * d2 < 0.0 and d3 * d4 < 0.0
 
 
 #: Colours of the vibration forms whose label ends in these names (the paper's Figs. 17–20: f_s red, f_u black,
@@ -888,7 +1335,8 @@ def plot_vibration_forms(
     """Vector diagrams of vibration forms (paper, Figs. 17 and 19): each DOF an arrow A·e^{iα}, numbered.
 
     Two complex-plane panels, translational DOFs (1–7) and rotational DOFs
-    (8–17); one colour per form. Forms as measured are normalised like the
+    (8–17); one colour per form; the numbers at the arrow tips are placed
+    clear of each other and of the legend (:func:`place_arrow_labels`). Forms as measured are normalised like the
     paper's: amplitudes by the first form's ``reference_translation`` (y_w1)
     and ``reference_rotation`` (ψ_w1) amplitudes, so that arrow lengths
     compare between forms, and each form's phases relative to its own
@@ -939,6 +1387,7 @@ def vibration_forms_figure(
     for ax, (name, rot, mag) in zip(axes[0], panels):
         top = max(float(np.max(np.abs(f.complex[f.rotation == rot]), initial=0.0)) for f in ready.values())
         lim = 1.15 * (top or 1.0) / mag
+        tips: list[tuple[complex, str, object]] = []
         for colour, (label, form) in zip(colours, ready.items()):
             sel = np.flatnonzero(form.rotation == rot)
             z = form.complex[sel]
@@ -959,16 +1408,15 @@ def vibration_forms_figure(
             )
             for j, zi in zip(sel, z):
                 num = form.numbers[j]
-                text = str(num) if num is not None else form.names[j]
-                tip = zi + 0.05 * lim * (zi / abs(zi) if abs(zi) > 0 else 1.0)  # just beyond the arrow head
-                ax.text(tip.real, tip.imag, text, color=colour, fontsize=7, ha="center", va="center", clip_on=True)
+                tips.append((complex(zi), str(num) if num is not None else form.names[j], colour))
             ax.plot([], [], "-", color=colour, label=f"{label} ({form.frequency:.3f} Hz)")
         ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", title=name)
-        ax.set(xlabel=r"Re $A\,e^{i\alpha}$ (normalised)", ylabel=r"Im $A\,e^{i\alpha}$ (normalised)")
+        ax.set(xlabel=r"Re $A\,e^{i\alpha}$, normalised [-]", ylabel=r"Im $A\,e^{i\alpha}$, normalised [-]")
         ax.axhline(0.0, color="0.6", lw=0.5)
         ax.axvline(0.0, color="0.6", lw=0.5)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
+        _after_layout(fig, functools.partial(place_arrow_labels, ax, tips))
     fig.suptitle(title or "Vibration forms (vector diagrams)")
     _finish(fig)
     return fig
@@ -1016,7 +1464,7 @@ def normalised_forms_figure(forms: dict, *, title: str = ""):
             ax.bar(x + offset, form.amplitude[sel], width=width, color=colour, alpha=0.55, label=f"{label} amplitude")
             twin.plot(x + offset, form.phase_deg[sel], "o--", color=colour, ms=4, lw=0.6, label=f"{label} phase")
         ax.set_xticks(sorted(ticks), [ticks[v] for v in sorted(ticks)])
-        ax.set(xlabel="DOF number", ylabel="normalised amplitude", title=name, ylim=(0.0, 1.15))
+        ax.set(xlabel="DOF number", ylabel="normalised amplitude [-]", title=name, ylim=(0.0, 1.15))
         twin.set(ylabel="phase [deg]", ylim=(-200.0, 200.0), yticks=[-180, -90, 0, 90, 180])
         ax.grid(alpha=0.3)
         h1, l1 = ax.get_legend_handles_labels()

@@ -202,6 +202,8 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
 
     - ``time_histories.png``: lateral DOFs over the run, the last
       :data:`ZOOM_S` seconds, and phase plots over the final ``window``;
+      with output channels (``--outputs``) also Q, Y and Y/Q of the wheels
+      of the leading wheelsets (:data:`railsim.plots.figures.FORCE_ROWS`);
     - ``spectrum_y_w1.png``: the amplitude spectrum of y_w1 over the window
       (for every figure, y_w1 stands for the lateral displacement of the
       model's first wheelset, which names the file);
@@ -214,7 +216,7 @@ def write_simulation_plots(result, model, *, aero: str, window: float, directory
       ``stroboscopic_bodies.png`` (samples every 1/f_a from
       :func:`settled_start` on; fewer than
       :data:`railsim.plots.figures.MIN_MAP_POINTS` are noted in the titles and by one
-      line on stderr) and ``combination_spectrum_y_w1.png``.
+      line on stderr) and ``combination_spectrum_y_w1.png`` (in mm, its peaks labelled).
 
     Parameters
     ----------
@@ -301,4 +303,6 @@ def _combination_spectrum(result, model, window: float, d: Path) -> list[str]:
         peaks = combination_peaks(t, y, model.params["f_a"])
     except ValueError:
         return []
-    return [str(plot_combination_spectrum(t, y, peaks, d / f"combination_spectrum_{lead}.png", title=lead))]
+    path = d / f"combination_spectrum_{lead}.png"
+    unit = state_roles(result).units.get(lead)
+    return [str(plot_combination_spectrum(t, y, peaks, path, title=lead, si_unit=unit, name=lead))]
