@@ -188,7 +188,9 @@ def run_study(
     out : path
         Output directory (created; a directory of another study is refused).
     workers : int, optional
-        Local worker processes (default: the number of cores).
+        Local worker processes (default: the number of cores); 0: one case after
+        the other in this process (a notebook, or a script without an
+        ``if __name__ == "__main__"`` guard, which the spawned workers would run again).
     scheduler : str or distributed.Client, optional
         A Dask scheduler address (``tcp://HOST:PORT``) or client: run there instead.
     retry_failed : bool
@@ -200,8 +202,8 @@ def run_study(
     """
     if workers is not None and scheduler is not None:
         raise StudyError("give either workers or a scheduler, not both")
-    if workers is not None and workers < 1:
-        raise StudyError(f"workers must be at least 1, got {workers}")
+    if workers is not None and workers < 0:
+        raise StudyError(f"workers must be at least 1 (or 0: in this process), got {workers}")
     check_study(spec)  # a study no case could run is refused before anything is written
     check_expression_names(spec)
     client, own_client = _dask_client(scheduler) if scheduler is not None else (None, False)
@@ -227,15 +229,26 @@ def _run(spec: StudySpec, out, workers, scheduler, client, retry_failed: bool, o
     stored = store.records()
     pending = [c for c in cases if c.number not in stored or (retry_failed and stored[c.number]["status"] != "ok")]
     reused = len(cases) - len(pending)
-    n = workers or os.cpu_count() or 1
-    executor = f"dask {scheduler}" if scheduler is not None else f"local pool of {min(n, max(1, len(pending)))}"
+    n = (os.cpu_count() or 1) if workers is None else workers
+    executor = (
+        f"dask {scheduler}"
+        if scheduler is not None
+        else "this process"
+        if n == 0
+        else f"local pool of {min(n, max(1, len(pending)))}"
+    )
     if progress:
         sys.stderr.write(f"study: {len(cases)} cases, {reused} stored, {len(pending)} to compute on {executor}\n")
     study = spec.as_dict()
     todo = [c.as_dict() for c in pending]
     bar = _Progress(len(cases), reused, progress)
     if todo:
-        results = _dask(study, todo, client) if client is not None else _local(study, todo, min(n, len(todo)))
+        if client is not None:
+            results = _dask(study, todo, client)
+        elif n == 0:
+            results = (run_case(study, c) for c in todo)
+        else:
+            results = _local(study, todo, min(n, len(todo)))
         for record in results:
             store.write(record)
             stored[record["case"]] = record
