@@ -230,10 +230,11 @@ def contact_closure(d, el: Element) -> None:
 
 
 def wheel_channels(d, el: Element) -> list[OutputChannel]:
-    """The output channels of one contact: per wheel Q, Y, N, Tx, Ty, Msp, Y/Q and the axle's sum of Y
-    (see :mod:`modelgen.outputs`)."""
+    """The output channels of one contact: per wheel Q, Y, N, Tx, Ty, Msp, Y/Q, the creepages nux, nuy,
+    nusp, the wear number Tgamma and the contact power Pc, and the axle's sum of Y (see :mod:`modelgen.outputs`)."""
     out: list[OutputChannel] = []
     S = d.symbols
+    V = S[el.fields["inputs"]["speed"]]
     sfx = el.fields["suffix"]
     w = el.fields["wheelset"]
     Y: dict[str, sp.Expr] = {}
@@ -242,6 +243,12 @@ def wheel_channels(d, el: Element) -> list[OutputChannel]:
         Y[side] = S[f"N_{side}y{sfx}"] + S[f"F_{side}y{sfx}"]
         eps = S[f"eps_{side}{sfx}"]
         tag = f"{name} wheel of {w}"
+        # T gamma = -(Tx nu_x + Ty nu_y + Msp nu_sp) >= 0: the creep forces oppose the creepages
+        tgamma = -eps * (
+            S[f"Fxi_{side}{sfx}"] * S[f"xi_x{side}{sfx}"]
+            + S[f"Feta_{side}{sfx}"] * S[f"xi_y{side}{sfx}"]
+            + S[f"Mzeta_{side}{sfx}"] * S[f"xi_sp{side}{sfx}"]
+        )
         wheel = [  # name prefix, expression, unit, description, quantity
             ("Q", Q, "N", f"vertical wheel load, {tag} (upward force of the rail)", "wheel load"),
             (
@@ -274,6 +281,17 @@ def wheel_channels(d, el: Element) -> list[OutputChannel]:
                 "spin creep moment",
             ),
             ("YQ", Y[side] / Q, "1", f"derailment quotient Y/Q, {tag}", "derailment quotient"),
+            ("nux", S[f"xi_x{side}{sfx}"], "1", f"longitudinal creepage, {tag}", "longitudinal creepage"),
+            ("nuy", S[f"xi_y{side}{sfx}"], "1", f"lateral creepage, {tag}", "lateral creepage"),
+            ("nusp", S[f"xi_sp{side}{sfx}"], "1/m", f"spin creepage, {tag}", "spin creepage"),
+            (
+                "Tgamma",
+                tgamma,
+                "N",
+                f"wear number T gamma (creep forces times creepages, energy dissipated per metre rolled), {tag}",
+                "wear number",
+            ),
+            ("Pc", V * tgamma, "W", f"power dissipated in the contact (V T gamma), {tag}", "contact power"),
         ]
         out += [
             OutputChannel(f"{prefix}_{side}{sfx}", expr, unit, desc, quantity, body=w, side=side)

@@ -70,8 +70,11 @@ class FieldReader:
         return a
 
     def table(self, key: str, kind: str) -> str:
-        """The name of a runtime table of ``kind`` (``pwl`` or ``contact``), marked used."""
+        """The name of a runtime table of ``kind`` (``pwl`` or ``contact``), marked used; ``{i}`` and the other
+        indices of ``over`` are filled in (``contact{i}``: a table per wheelset)."""
         t = self.edef.get(key)
+        if isinstance(t, str):
+            t = self.rd.fill(t, self.env, self.field(key))
         if not isinstance(t, str) or t not in self.spec.tables:
             raise self.rd.err(self.field(key), f"unknown table {shown(t)}")
         if self.spec.tables[t].kind != kind:
@@ -548,6 +551,11 @@ class WheelRailContact(ElementKind):
         "lateral creep force",
         "spin creep moment",
         "derailment quotient",
+        "longitudinal creepage",
+        "lateral creepage",
+        "spin creepage",
+        "wear number",
+        "contact power",
         "track-shifting force",
         "track position",
         "track alignment",

@@ -309,7 +309,8 @@ def state_info(spec) -> list[dict]:
 def metadata(spec, system) -> dict:
     """What the compiled library says about a derived vehicle besides what every model says
     (:func:`modelgen.build.model_metadata`): the roles of the states, the runtime tables by slot, the
-    contact channels, the wheelsets of the contacts and the declared bodies (``bodies``: name, label,
+    contact channels, the wheelsets of the contacts and the contact table each reads (``contact_tables``, in
+    the order of ``wheelsets``) and the declared bodies (``bodies``: name, label,
     role, bogie, in state order).
 
     Structure only: the numbers, units and descriptions are the spec's runtime inputs
@@ -330,6 +331,9 @@ def metadata(spec, system) -> dict:
         "wind_channels": list(WIND_CHANNELS),
         "curve": spec.curve is not None,
         "wheelsets": [el.fields["wheelset"] for el in spec.elements if isinstance(element_kind(el), WheelRailContact)],
+        "contact_tables": [
+            el.fields["table"] for el in spec.elements if isinstance(element_kind(el), WheelRailContact)
+        ],
         "bodies": [
             {"name": b.name, "label": b.label, "role": b.role, "bogie": b.bogie}
             for b in spec.bodies.values()

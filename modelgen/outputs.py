@@ -14,8 +14,11 @@ right-hand side (nothing is recomputed by hand in Python):
   wheel–rail force ``Y_Li`` [N] (force of the rail on the wheel along the
   track's y axis, positive to the right), the normal force ``N_Li`` [N], the
   saturated creep forces ``Tx_Li`` (longitudinal) and ``Ty_Li`` (lateral,
-  contact plane) [N], the spin creep moment ``Msp_Li`` [N m] and the
-  derailment quotient ``YQ_Li = Y_Li / Q_Li`` [1];
+  contact plane) [N], the spin creep moment ``Msp_Li`` [N m], the
+  derailment quotient ``YQ_Li = Y_Li / Q_Li`` [1], the creepages ``nux_Li``,
+  ``nuy_Li`` [1] and ``nusp_Li`` [1/m], the wear number
+  ``Tgamma_Li = -(Tx nux + Ty nuy + Msp nusp)`` [N] (the energy dissipated
+  per metre rolled) and the contact power ``Pc_Li = V Tgamma_Li`` [W];
 - per wheelset: the track-shifting force ``sumY_i = Y_Li + Y_Ri`` [N];
 - per body: the lateral acceleration ``ay_<body>`` and, for bodies with a
   vertical DOF, the vertical acceleration ``az_<body>`` [m/s^2].
