@@ -102,7 +102,7 @@ def test_netcdf_round_trip(tmp_path):
     assert back.params == r.params and back.model_hash == r.model_hash == model.fingerprint
     assert back.attrs["contact"] == "S1002/60E1 1:40"
     ds = r.to_xarray()
-    assert ds["y_w1"].dims == ("time",) and float(ds.attrs["param_V"]) == pytest.approx(300 / 3.6)
+    assert ds["y_w1"].dims == ("time",) and float(ds["V"]) == pytest.approx(300 / 3.6)
 
 
 def test_equilibrium_is_static_and_leans_with_the_crosswind():

@@ -230,9 +230,9 @@ def _state(vehicle, radius: float, cant: float, speed: float, x: np.ndarray) -> 
     loads = wheel_channels(vehicle, "wheel load")
     forces = wheel_channels(vehicle, "lateral wheel force")
     sums = {i["body"]: i["name"] for _, i in channels(vehicle, "track-shifting force")}
-    contact = vehicle.contact_table
     wheelsets = []
     for w in roles.bodies("wheelset"):
+        contact = vehicle.contact_tables.get(w, vehicle.contact_table)
         y_w = float(x[names.index(f"y_{w}")])
         q = {s: float(out[vehicle.output_names[loads[(w, s)]]]) for s in ("L", "R")}
         y = {s: float(out[vehicle.output_names[forces[(w, s)]]]) for s in ("L", "R")}

@@ -351,6 +351,7 @@ OPTION_RANGES = {
     "gauge_mm": (500.0, 2000.0),
     "flange_back_mm": (400.0, 2000.0),
     "radius_mm": (100.0, 1000.0),
+    "radius_left_mm": (100.0, 1000.0),
     "load_kn": (0.1, 1000.0),
 }
 

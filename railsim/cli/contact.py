@@ -44,6 +44,8 @@ def cmd_contact(args) -> int:
     if args.plot is not None:
         check_output_file("--plot", args.plot, PLOT_SUFFIXES)
     check_lengths(args, ("gauge_mm", "flange_back_mm", "radius_mm", "load_kn"))
+    if args.radius_left_mm is not None:
+        check_lengths(args, ("radius_left_mm",))
     pair = profile_pair(
         args.wheel,
         args.rail,
@@ -56,6 +58,9 @@ def cmd_contact(args) -> int:
         poisson=overrides.get("nu", 0.3),
         half_range=args.y_max_mm / 1e3,
         points=args.points,
+        left_wheel=args.wheel_left,
+        left_rail=args.rail_left,
+        left_radius=None if args.radius_left_mm is None else args.radius_left_mm / 1e3,
     )
     g = pair.geometry
     if args.plot is not None:

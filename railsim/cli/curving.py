@@ -88,7 +88,7 @@ def cmd_curving(args) -> int:
         if not math.isfinite(deficiency):
             raise UsageError("--deficiency-mm must be finite")
         rows = curving_table(model, radii, cant, deficiency=deficiency * 1e-3)
-    out = {"contact": model.contact_table.description, "rows": [r.as_dict() for r in rows]}
+    out = {"contact": model.contact_description, "rows": [r.as_dict() for r in rows]}
     if args.plot is not None:
         from railsim.plots.assessment import plot_curving
 

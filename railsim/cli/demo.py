@@ -68,7 +68,7 @@ def run_case(aero: str, speed_kmh: float, t_end: float, dt: float, window: float
         "wall_s": res.wall_s,
         "amplitudes_mm": {n: 1e3 * res.amplitude(n, window) for n in lateral_displacements(model)},
         "dominant_frequency_hz": res.dominant_frequency("y_w1", window),
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "equilibrium_y_c_mm": 1e3 * x0[model.state_index("y_c")],
         "safety": safety.as_dict(),
         "safety_lines": safety.lines(),
@@ -306,7 +306,7 @@ def critical_case(contact: str, out: Path) -> dict:
             out / f"bifurcation_{name}.png",
             states=model,
             marks=marks,
-            title=f"{model.contact_table.description}, steady loads: ensemble path following",
+            title=f"{model.contact_description}, steady loads: ensemble path following",
         )
     summary = critical_speed_json(res, model, aero="steady", step=from_kmh(25))
     summary.pop("state_names")

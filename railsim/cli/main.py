@@ -134,6 +134,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     c.add_argument("--wheel", default="S1002", help="S1002, conical:<lambda>, flanged-cone:<lambda> or a profile file")
     c.add_argument("--rail", default="60E1", help="60E1 (UIC60) or a profile file")
+    c.add_argument("--wheel-left", metavar="W", help="the left wheel when it differs (right-hand convention, mirrored)")
+    c.add_argument("--rail-left", metavar="R", help="the left rail when it differs (right-hand convention, mirrored)")
+    c.add_argument("--radius-left-mm", type=float, help="the left wheel's radius if it differs (default: --radius-mm)")
     c.add_argument(
         "--rail-inclination",
         default="1/40",

@@ -163,7 +163,7 @@ def cmd_simulate(args) -> int:
         "speed_kmh": args.speed,
         "aero": args.aero,
         "method": args.method,
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "track": model.track.description,
         "simulated_s": float(res.t[-1] - res.t[0]),
         "wall_s": res.wall_s,

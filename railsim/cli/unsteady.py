@@ -61,7 +61,7 @@ def critical_speed(args, model) -> int:
         "nonlinear_critical_speed_kmh": kmh_or_none(res.speed),
         "linear_critical_speed_kmh": None,
         "method": "path",
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "aero": "unsteady",
         "f_a_hz": float(model.params["f_a"]),
         "Cu_ratio": float(model.params["Cu_ratio"]),
@@ -120,7 +120,7 @@ def bifurcation(args, model, speeds) -> int:
 
     diag = unsteady_bifurcation(model, speeds, progress=not args.quiet)
     out = {
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "aero": "unsteady",
         "f_a_hz": float(model.params["f_a"]),
         "branch": diag.branch,
@@ -243,7 +243,7 @@ def cmd_lyapunov(args) -> int:
         "history": {"t_s": [float(v) for v in res.history_t], "exponents": res.history.tolist()},
         "speed_kmh": args.speed,
         "aero": args.aero,
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "k": int(res.exponents.size),
         "dt_s": res.dt,
         "t_end_s": res.t_end,

@@ -96,7 +96,7 @@ def cmd_wind(args) -> int:
         result = gust_characteristic_wind_curve(
             model, speeds, gust, coefficients, progress=say, workers=args.workers, deficiency=deficiency
         )
-    out = {"contact": model.contact_table.description, **result.as_dict()}
+    out = {"contact": model.contact_description, **result.as_dict()}
     where = "straight track"
     if deficiency is not None:
         out["curve"] = {"cant_mm": 1e3 * deficiency[0], "cant_deficiency_mm": 1e3 * deficiency[1]}

@@ -213,10 +213,24 @@ class _Side:
     """
 
     def __init__(
-        self, s, height, r0, tape, rail_Y, rail_Z, mirror: float, rail_step: float, coarse: int, pair: str = ""
+        self,
+        s,
+        height,
+        r0,
+        tape,
+        rail_Y,
+        rail_Z,
+        mirror: float,
+        rail_step: float,
+        coarse: int,
+        pair: str = "",
+        wheel_slope=None,
+        wheel_curv=None,
     ) -> None:
         self.s = s  # fine wheel grid
         self.height = height
+        self.wheel_slope, self.wheel_curv = wheel_slope, wheel_curv
+        self.rail_input = (rail_Y, rail_Z)
         self.r0 = r0
         self.tape = tape
         self.mirror = mirror
@@ -259,6 +273,49 @@ class _Side:
         dZ = Yw * c - Zw * s
         dY = -Yw * s - Zw * c
         return gmin, dZ - slope * dY, frac, g_coarse
+
+
+def _side_of(
+    wheel, rail, track: Track, mirror: float, wheel_step: float, coarse: int, n_y: int, pair: str, like=None
+) -> _Side:
+    """One wheel on its rail (``mirror`` +1 right, -1 left), both profiles in the right-hand convention.
+
+    ``like``: the other side's :class:`_Side` of the same profiles, whose sampled arrays are reused.
+    """
+    if like is not None:
+        return _Side(
+            like.s,
+            like.height,
+            like.r0,
+            like.tape,
+            like.rail_input[0],
+            like.rail_input[1],
+            mirror,
+            wheel_step,
+            coarse,
+            pair,
+            like.wheel_slope,
+            like.wheel_curv,
+        )
+    ru, rh = cant(rail, track.inclination)
+    rail_Y, rail_Z = _rail_track(np.asarray(ru), np.asarray(rh), track, pair, rail.name)
+    # wheel points that can touch: from the flange back to the field side
+    s = _grid(wheel.s[0], wheel.s[-1], wheel_step, f"contact geometry {pair}: the wheel", "wheel_step")
+    searched = s.size // coarse + 2 * coarse + 3  # wheel points of the coarse search and of its fine window
+    needed = 8.0 * 8.0 * n_y * searched  # bytes: about eight float64 arrays (y x searched points) at once
+    budget = memory_budget()
+    if needed > budget:
+        raise ContactGeometryError(
+            f"contact geometry {pair}: the contact search over {n_y} lateral displacements x {searched} wheel"
+            f" points would need {needed / 1024**3:.3g} GiB, over the {budget / 1024**3:g} GiB memory budget:"
+            " use fewer lateral displacements (table points) or a larger wheel_step"
+        )
+    height = np.asarray(wheel.height_at(s), dtype=float)
+    slope, curv = smooth_derivatives(s, height, DERIVATIVE_WINDOW, f"contact geometry {pair}: the wheel")
+    tape = 0.5 * track.flange_back_spacing + wheel.flange_back
+    return _Side(
+        s, height, float(wheel.nominal_radius), tape, rail_Y, rail_Z, mirror, wheel_step, coarse, pair, slope, curv
+    )
 
 
 def _solve_roll(
@@ -317,6 +374,8 @@ def contact_geometry(
     coarse: int = 20,
     roll_coupling: bool = True,
     description: str = "",
+    left_wheel=None,
+    left_rail=None,
 ) -> ContactGeometry:
     """Contact geometry of a wheel/rail profile pair over lateral displacements ``y``.
 
@@ -352,6 +411,13 @@ def contact_geometry(
     description : str
         Name of the pair, e.g. ``S1002/60E1 1:40`` (default from the profile
         names and the inclination); it names the pair in error messages.
+    left_wheel, left_rail : WheelProfile, RailProfile, optional
+        The left wheel and rail when they differ from the right ones (a
+        measured pair): given in the same right-hand convention (``s`` + outward
+        from the tape circle, ``u`` + towards the field side) and mirrored here.
+        Each wheel keeps its own nominal radius, so a radius difference between
+        the wheels is part of the geometry.  The centred position y = 0 is then
+        not an equilibrium; the height is still measured from it.
 
     Returns
     -------
@@ -375,26 +441,12 @@ def contact_geometry(
         raise ContactGeometryError(
             f"contact geometry {pair}: wheel_step must be > 0 m and coarse >= 1, got {wheel_step!r} and {coarse!r}"
         )
-    r0 = float(wheel.nominal_radius)
-    ru, rh = cant(rail, track.inclination)
-    rail_Y, rail_Z = _rail_track(np.asarray(ru), np.asarray(rh), track, pair, rail.name)
-    # wheel points that can touch: from the flange back to the field side
-    s = _grid(wheel.s[0], wheel.s[-1], wheel_step, f"contact geometry {pair}: the wheel", "wheel_step")
-    searched = s.size // coarse + 2 * coarse + 3  # wheel points of the coarse search and of its fine window
-    needed = 8.0 * 8.0 * y.size * searched  # bytes: about eight float64 arrays (y x searched points) at once
-    budget = memory_budget()
-    if needed > budget:
-        raise ContactGeometryError(
-            f"contact geometry {pair}: the contact search over {y.size} lateral displacements x {searched} wheel"
-            f" points would need {needed / 1024**3:.3g} GiB, over the {budget / 1024**3:g} GiB memory budget:"
-            " use fewer lateral displacements (table points) or a larger wheel_step"
-        )
-    height = np.asarray(wheel.height_at(s), dtype=float)
-    wheel_slope, wheel_curv = smooth_derivatives(s, height, DERIVATIVE_WINDOW, f"contact geometry {pair}: the wheel")
-    tape = 0.5 * track.flange_back_spacing + wheel.flange_back
-    right = _Side(s, height, r0, tape, rail_Y, rail_Z, +1.0, wheel_step, coarse, pair)
-    left = _Side(s, height, r0, tape, rail_Y, rail_Z, -1.0, wheel_step, coarse, pair)
-
+    left_wheel = wheel if left_wheel is None else left_wheel
+    left_rail = rail if left_rail is None else left_rail
+    right = _side_of(wheel, rail, track, +1.0, wheel_step, coarse, y.size, pair)
+    left = right if (left_wheel is wheel and left_rail is rail) else None
+    left = _side_of(left_wheel, left_rail, track, -1.0, wheel_step, coarse, y.size, pair, like=left)
+    r0 = right.r0
     # roll: root of gap_L(phi) - gap_R(phi); decreasing in phi (phi > 0 lifts the right wheel)
     phi = np.zeros_like(y)
     lo, hi = np.full_like(y, -0.1), np.full_like(y, 0.1)
@@ -403,7 +455,8 @@ def contact_geometry(
     else:
         gl, _, fl, _ = left.gap(y, phi)
         gr, _, fr, _ = right.gap(y, phi)
-        span = np.interp(fr, np.arange(s.size), s) + np.interp(fl, np.arange(s.size), s) + 2 * tape
+        span = np.interp(fr, np.arange(right.s.size), right.s) + np.interp(fl, np.arange(left.s.size), left.s)
+        span += right.tape + left.tape
         roll_gap = (gl - gr) / span
     gl, _, f_left, g_left = left.gap(y, phi)
     gr, _, f_right, g_right = right.gap(y, phi)
@@ -411,6 +464,8 @@ def contact_geometry(
     roll_geo = phi if roll_coupling else roll_gap
 
     def side_data(side: _Side, kf: np.ndarray, g: np.ndarray) -> SideContact:
+        s, height, r0, tape = side.s, side.height, side.r0, side.tape
+        wheel_slope, wheel_curv = side.wheel_slope, side.wheel_curv
         grid = np.arange(s.size)
         sc = np.interp(kf, grid, s)
         # Newton on d(gap)/ds = 0 with smooth profile derivatives: the contact

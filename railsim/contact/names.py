@@ -7,8 +7,10 @@ Out: :class:`ContactName` — either the analytic cone (``conical:<lambda>``
 alone: Δr = 2λy, no flange, :func:`railsim.contact.tables.conical_table`)
 or a (wheel, rail) pair of profile names or files for the contact-geometry
 solver, or ``table:FILE``, contact functions tabulated by another tool
-(:mod:`railsim.contact.table_file`).  ``conical:<lambda>`` with a rail is the conical wheel *profile* on
-that rail, solved like any pair; a wheel alone runs on :data:`DEFAULT_RAIL`.
+(:mod:`railsim.contact.table_file`), or ``FILE.toml``, a contact per
+wheelset and wheel (:mod:`railsim.contact.contact_set`).
+``conical:<lambda>`` with a rail is the conical wheel *profile* on that
+rail, solved like any pair; a wheel alone runs on :data:`DEFAULT_RAIL`.
 
 Pair rules, in order:
 
@@ -54,6 +56,7 @@ class ContactName:
     wheel: str | None = None
     rail: str | None = None
     table: str | None = None
+    contact_set: str | None = None
 
     @property
     def analytic(self) -> bool:
@@ -66,6 +69,8 @@ def parse_contact(name: str) -> ContactName:
     text = name.strip()
     if not text:
         raise InputError("contact '': expected WHEEL/RAIL (e.g. S1002/60E1), a wheel name or conical:<conicity>")
+    if text.lower().endswith(".toml"):
+        return ContactName(text, contact_set=text)
     if text.lower().startswith(TABLE):
         path = text[len(TABLE) :].strip()
         if not path:

@@ -177,6 +177,9 @@ def profile_pair(
     poisson: float = POISSON,
     half_range: float = TABLE_HALF_RANGE,
     points: int = TABLE_POINTS,
+    left_wheel: str | None = None,
+    left_rail: str | None = None,
+    left_radius: float | None = None,
 ) -> PairResult:
     """Contact table and conicity of a named wheel/rail pair (memoised on all arguments).
 
@@ -202,6 +205,14 @@ def profile_pair(
         Elastic constants.
     half_range, points : float, int
         The table covers y in [-half_range, half_range] with ``points`` points.
+    left_wheel, left_rail : str, optional
+        The left wheel and rail when they differ from ``wheel`` and ``rail`` (the right ones): a measured
+        pair.  Every profile is given in the right-hand convention and mirrored for the left side
+        (:func:`railsim.contact.geometry.contact_geometry`); the description names both sides,
+        e.g. ``S1002|w1_left.txt/60E1 1:40`` (right | left).
+    left_radius : float, optional
+        The left wheel's radius at its tape circle [m] when it differs from ``nominal_radius`` (measured
+        wheels of one axle differ by tenths of a millimetre: a rolling-radius difference at y = 0).
 
     Raises
     ------
@@ -244,7 +255,14 @@ def profile_pair(
         float(half_range),
         int(points),
     )
-    result = _pair(wheel, rail, _file_stamp(wheel), _file_stamp(rail), settings)
+    sides = None
+    radius = float(nominal_radius if left_radius is None else left_radius)
+    if (left_wheel or wheel) != wheel or (left_rail or rail) != rail or radius != nominal_radius:
+        if not (math.isfinite(radius) and 0.2 < radius < 0.7):
+            raise ContactGeometryError(f"profile pair {wheel}/{rail}: the left wheel's radius must lie in (0.2, 0.7) m")
+        lw, lr = left_wheel or wheel, left_rail or rail
+        sides = (lw, lr, radius, _file_stamp(lw), _file_stamp(lr))
+    result = _pair(wheel, rail, _file_stamp(wheel), _file_stamp(rail), settings, sides)
     for note in result.notes:
         warnings.warn(note, ContactNotice, stacklevel=2)
     return result
@@ -290,6 +308,7 @@ def _pair(
     wheel_stamp: tuple[int, int, str] | None,
     rail_stamp: tuple[int, int, str] | None,
     settings: PairSettings,
+    left: tuple | None = None,
 ) -> PairResult:
     """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry.
 
@@ -297,16 +316,20 @@ def _pair(
     the memo is the disk cache (:mod:`railsim.contact.table_cache`), keyed by the files' content.
     """
     digests = (wheel_stamp and wheel_stamp[2], rail_stamp and rail_stamp[2])
-    key = table_cache.cache_key((wheel, rail, *digests, *astuple(settings)))
+    sides = () if left is None else (*left[:3], left[3] and left[3][2], left[4] and left[4][2])
+    key = table_cache.cache_key((wheel, rail, *digests, *astuple(settings), *sides))
     result = table_cache.load(key)
     if not isinstance(result, PairResult):
-        result = _compute_pair(wheel, rail, settings)
+        result = _compute_pair(wheel, rail, settings, None if left is None else left[:3])
         table_cache.store(key, result)
     return result
 
 
-def _compute_pair(wheel: str, rail: str, settings: PairSettings) -> PairResult:
-    """Solve the contact geometry of a pair and build its runtime table and conicity curve."""
+def _compute_pair(wheel: str, rail: str, settings: PairSettings, left: tuple | None = None) -> PairResult:
+    """Solve the contact geometry of a pair and build its runtime table and conicity curve.
+
+    ``left``: the left (wheel, rail, radius) when they differ from the right ones.
+    """
     inclination, gauge, flange_back_spacing = settings.inclination, settings.gauge, settings.flange_back_spacing
     nominal_radius, normal_load = settings.nominal_radius, settings.normal_load
     young_modulus, poisson, half_range = settings.young_modulus, settings.poisson, settings.half_range
@@ -315,11 +338,28 @@ def _compute_pair(wheel: str, rail: str, settings: PairSettings) -> PairResult:
     r = load_profile(rail, "rail")
     w = _with_radius(w, nominal_radius)
     applied, own, note = applied_inclination(r, inclination, rail)
+    lw = lr = None
+    if left is not None:
+        lw = _with_radius(load_profile(left[0], "wheel") if left[0] != wheel else w, left[2])
+        lr = load_profile(left[1], "rail") if left[1] != rail else r
+        if lr is not r and applied_inclination(lr, inclination, left[1])[0] != applied:
+            raise ContactGeometryError(
+                f"rails {rail} and {left[1]}: one is inclined in its own coordinates and the other is not; give both"
+                " uncanted (or both canted) so that one rail inclination applies to both"
+            )
+        wheel_name = wheel if left[0] == wheel else f"{wheel}|{left[0]}"
+        if left[2] != nominal_radius:
+            wheel_name += f" (left r {1e3 * left[2]:.2f} mm)"
+        rail_name = rail if left[1] == rail else f"{rail}|{left[1]}"
+    else:
+        wheel_name, rail_name = wheel, rail
     track = Track(gauge=gauge, inclination=applied, flange_back_spacing=flange_back_spacing)
     if own:
-        description = f"{wheel}/{rail} {_ratio(own)} (the rail file's own)"
+        description = f"{wheel_name}/{rail_name} {_ratio(own)} (the rail file's own)"
     else:
-        description = f"{wheel}/{rail} 1:{1 / inclination:g}" if inclination > 0 else f"{wheel}/{rail}"
+        description = (
+            f"{wheel_name}/{rail_name} 1:{1 / inclination:g}" if inclination > 0 else f"{wheel_name}/{rail_name}"
+        )
     if gauge != Track.gauge or flange_back_spacing != Track.flange_back_spacing:
         description += f", gauge {1e3 * gauge:g} mm, flange-back spacing {1e3 * flange_back_spacing:g} mm"
     geom = contact_geometry(
@@ -331,6 +371,8 @@ def _compute_pair(wheel: str, rail: str, settings: PairSettings) -> PairResult:
         young_modulus=young_modulus,
         poisson=poisson,
         description=description,
+        left_wheel=lw,
+        left_rail=lr,
     )
     try:
         table = geometry_table(geom, poisson, centre_radius=nominal_radius)

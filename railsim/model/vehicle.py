@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from modelgen.model import CompiledODE
+from railsim.contact.contact_set import ContactSet, WheelsetContact, contact_set
 from railsim.contact.geometry import Track
 from railsim.contact.names import parse_contact
 from railsim.contact.tables import ContactTable, conical_table
@@ -51,7 +52,11 @@ class VehicleModel(CompiledODE):
         Spec name, states, parameters (value, unit, description, source),
         tables.
     contact_table : ContactTable
-        The wheel–rail contact table in use.
+        The wheel–rail contact table in use (the first wheelset's, when they differ).
+    contact_tables : dict of str to ContactTable
+        The table of each wheelset (wheelset body name -> table).
+    contact_description : str
+        What the wheels run on (a pair, a table, or a contact set's summary).
     aero : str
         Aerodynamic mode: ``none``, ``steady`` or ``unsteady``.
     """
@@ -63,6 +68,9 @@ class VehicleModel(CompiledODE):
         self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
         self._install_pwl()
         self.contact_table: ContactTable | None = None
+        self.contact_tables: dict[str, ContactTable] = {}
+        self.contact_description: str | None = None
+        self._contact: ContactTable | ContactSet | None = None
         self.track: TrackTable = TrackTable.ideal()
         self._install_track(self.track)
         self.wind: WindTable = WindTable.none()
@@ -70,19 +78,52 @@ class VehicleModel(CompiledODE):
         self.aero = "steady" if self.has_aero else "none"
 
     # -- runtime inputs: each a new model value -------------------------------
-    def _install_contact(self, table: ContactTable) -> None:
-        """Install a contact table into this model's compiled object (every wheelset uses it); N_0 follows it."""
-        for t in self.metadata["tables"]:
-            if t["kind"] == "contact":
-                self.core.set_cubic_table(t["slot"], float(table.y[0]), table.dy, table.cubic_coefficients())
-        if "N_0" in self.params:
-            self._set_vector(self._overridden(self.p, {"N_0": table.normal_load}))
-        self.contact_table = table
+    def _install_contact(self, contact: ContactTable | ContactSet) -> None:
+        """Install the contact tables into this model's compiled object; N_0 follows the (first) table.
 
-    def with_contact(self, table: ContactTable) -> VehicleModel:
-        """A new vehicle with another contact table (a new compiled object with its tables; this one unchanged);
-        N_0 follows the table's load."""
-        return self._with_tables(table, self.track)
+        A :class:`ContactTable` serves every wheelset; a :class:`ContactSet` gives each its own, which
+        needs a spec with a contact table per wheelset (``table = "contact{i}"``).
+        """
+        wheelsets = list(self.metadata.get("wheelsets", []))
+        names = list(self.metadata.get("contact_tables") or [])
+        if isinstance(contact, ContactSet):
+            missing = [w for w in wheelsets if w not in contact.tables]
+            if missing:
+                raise InputError(f"contact {contact.description}: no contact for wheelset(s) {', '.join(missing)}")
+            by_wheelset = {w: contact.tables[w] for w in wheelsets}
+            description = contact.description
+        else:
+            by_wheelset = dict.fromkeys(wheelsets, contact)
+            description = contact.description
+        slots = {t["name"]: t["slot"] for t in self.metadata["tables"] if t["kind"] == "contact"}
+        if len(names) != len(wheelsets):  # a library from before per-wheelset tables: one shared table
+            names = [next(iter(slots))] * len(wheelsets) if slots else []
+        per_table: dict[str, ContactTable] = {}
+        for w, name in zip(wheelsets, names, strict=True):
+            table = by_wheelset[w]
+            if per_table.setdefault(name, table) is not table:
+                sharing = [v for v, n in zip(wheelsets, names, strict=True) if n == name]
+                raise InputError(
+                    f"contact {description}: wheelsets {', '.join(sharing)} share the spec's contact table {name!r};"
+                    " to give them different contacts, declare a [[table]] of kind 'contact' per wheelset"
+                    " (table = \"contact{i}\")"
+                )
+        coefficients: dict[int, np.ndarray] = {}
+        for name, table in per_table.items():
+            coef = coefficients.setdefault(id(table), table.cubic_coefficients())
+            self.core.set_cubic_table(slots[name], float(table.y[0]), table.dy, coef)
+        first = by_wheelset[wheelsets[0]] if wheelsets else contact
+        if "N_0" in self.params:
+            self._set_vector(self._overridden(self.p, {"N_0": first.normal_load}))
+        self.contact_table = first
+        self.contact_tables = by_wheelset
+        self.contact_description = description
+        self._contact = contact
+
+    def with_contact(self, contact: ContactTable | ContactSet) -> VehicleModel:
+        """A new vehicle with another contact table, or a table per wheelset (a new compiled object with its
+        tables; this one unchanged); N_0 follows the (first) table's load."""
+        return self._with_tables(contact, self.track)
 
     def _with_tables(
         self, contact: ContactTable | None, track: TrackTable, wind: WindTable | None = None
@@ -121,7 +162,7 @@ class VehicleModel(CompiledODE):
         wind = WindTable.none() if wind is None else wind
         if not self.has_wind_input and not wind.is_none:
             raise InputError(f"model {self.name!r} has no wind input (no table of kind 'wind')")
-        return self._with_tables(self.contact_table, self.track, wind)
+        return self._with_tables(self._contact, self.track, wind)
 
     @property
     def has_track_inputs(self) -> bool:
@@ -184,7 +225,7 @@ class VehicleModel(CompiledODE):
             raise InputError(f"model {self.name!r} does not follow curves (its spec has no [curve] block)")
         if not self.has_track_inputs and not track.is_ideal:
             raise InputError(f"model {self.name!r} has no track inputs (no contact element with a 'track' table)")
-        return self._with_tables(self.contact_table, track)
+        return self._with_tables(self._contact, track)
 
     def in_steady_curve(self, radius: float, cant: float) -> VehicleModel:
         """This vehicle in a circle of ``radius`` [m] (+ right) with ``cant`` [m] everywhere, no irregularities:
@@ -203,7 +244,9 @@ class VehicleModel(CompiledODE):
         tables = {}
         for t in self.metadata["tables"]:
             if t["kind"] == "contact" and self.contact_table is not None:
-                c = self.contact_table
+                names = list(self.metadata.get("contact_tables") or [])
+                users = [w for w, n in zip(self.metadata["wheelsets"], names, strict=False) if n == t["name"]]
+                c = self.contact_tables[users[0]] if users else self.contact_table
                 tables[t["slot"]] = (float(c.y[0]), c.dy, c.cubic_coefficients())
             elif t["kind"] == "track":
                 k = self.track
@@ -264,7 +307,7 @@ class VehicleModel(CompiledODE):
             "parameters": [{**self.parameter_info[n], "value": self.params[n]} for n in self.param_names],
             "tables": [{k: t[k] for k in ("name", "kind", "source", "description")} for t in self.metadata["tables"]],
             "outputs": [{k: o.get(k, "") for k in OUTPUT_FIELDS} for o in self.output_info],
-            "contact": self.contact_table.description if self.contact_table else None,
+            "contact": self.contact_description,
             "aero": self.aero,
             "jacobian_nonzeros": int(self.jacobian_sparsity().nnz),
         }
@@ -452,8 +495,8 @@ def load_vehicle(
 
 
 def resolve_contact(
-    contact: ContactTable | str | tuple[str, str] | None, model: CompiledODE, track: Track | None = None
-) -> ContactTable:
+    contact: ContactTable | ContactSet | str | tuple[str, str] | None, model: CompiledODE, track: Track | None = None
+) -> ContactTable | ContactSet:
     """A contact table from a table, a pair name, a (wheel, rail) pair, or the default pair.
 
     Names are parsed by :func:`railsim.contact.names.parse_contact`:
@@ -468,9 +511,11 @@ def resolve_contact(
     inclined again).  The nominal radius, reference load and elastic
     constants are the model's parameters ``r_0``, ``N_0``, ``E_mod`` and
     ``nu``.  ``table:FILE`` reads contact functions tabulated by another tool
-    (:func:`railsim.contact.table_file.read_contact_table`).
+    (:func:`railsim.contact.table_file.read_contact_table`); ``FILE.toml``
+    a contact per wheelset and wheel (:mod:`railsim.contact.contact_set`),
+    returned as a :class:`ContactSet`.
     """
-    if isinstance(contact, ContactTable):
+    if isinstance(contact, ContactTable | ContactSet):
         return contact
     p = model.params
     from railsim.contact.pair import DEFAULT_PAIR, profile_pair
@@ -483,6 +528,9 @@ def resolve_contact(
         wheel, rail = (c.strip() for c in contact)
     else:
         parsed = parse_contact(contact)
+        if parsed.contact_set is not None:
+            wheelsets = list(getattr(model, "metadata", {}).get("wheelsets", []))
+            return contact_set(parsed.contact_set, wheelsets, lambda c: _wheelset_table(c, model, track))
         if parsed.table is not None:
             from railsim.contact.table_file import read_contact_table
 
@@ -515,4 +563,37 @@ def resolve_contact(
         normal_load=p["N_0"],
         young_modulus=p["E_mod"],
         poisson=p["nu"],
+    ).table
+
+
+def _wheelset_table(c: WheelsetContact, model: CompiledODE, track: Track | None) -> ContactTable:
+    """The runtime table of one wheelset of a contact set: its contact name, or its profiles per side.
+
+    The wheels' radii enter through their difference: the table is centred on the model's r_0
+    (:func:`railsim.contact.geometry.geometry_table`), the left wheel larger by radius_left - radius_right.
+    """
+    if c.contact is not None:
+        table = resolve_contact(c.contact, model, track)
+        if isinstance(table, ContactSet):
+            raise InputError(f"contact {c.contact}: a contact set cannot name another contact set")
+        return table
+    from railsim.contact.pair import profile_pair
+
+    p = model.params
+    t = Track() if track is None else track
+    r0 = p["r_0"]
+    left_radius = r0 + ((c.radius_left or r0) - (c.radius_right or r0))
+    return profile_pair(
+        c.wheel_right,
+        c.rail_right,
+        inclination=t.inclination,
+        gauge=t.gauge,
+        flange_back_spacing=t.flange_back_spacing,
+        nominal_radius=r0,
+        normal_load=p["N_0"],
+        young_modulus=p["E_mod"],
+        poisson=p["nu"],
+        left_wheel=c.wheel_left,
+        left_rail=c.rail_left,
+        left_radius=left_radius,
     ).table

@@ -317,7 +317,7 @@ def _attrs(model) -> dict:
         "python_version": platform.python_version(),
     }
     if getattr(model, "contact_table", None) is not None:
-        out["contact"] = model.contact_table.description
+        out["contact"] = model.contact_description
     if getattr(model, "aero", None):
         out["aero"] = model.aero
     track = getattr(model, "track", None)

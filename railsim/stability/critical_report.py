@@ -100,7 +100,7 @@ def critical_speed_json(res, model, *, aero: str, step: float, plot: str | None 
         "linear_warnings": [w.as_dict() for w in rep.warnings] if rep is not None else [],
         "bifurcation_type": res.bifurcation_type,
         "method": res.method,
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "aero": aero,
         "frequency_hz": crit[1].frequency if crit else None,
         "amplitudes_mm": _mm(crit[1].amplitudes) if crit else None,
@@ -202,7 +202,7 @@ def bifurcation_json(diag, model, *, aero: str, plot: str | None = None) -> dict
             }
         )
     return {
-        "contact": model.contact_table.description,
+        "contact": model.contact_description,
         "aero": aero,
         "speeds_kmh": [kmh(v) for v in diag.speeds],
         "equilibrium": [

@@ -261,7 +261,15 @@ def smoothed_linear_critical_speed(model, half_width: float = SMOOTHING_HALF_WID
     """
     from railsim.stability.linear import linear_critical_speed
 
-    smoothed = model.with_contact(smoothed_table(model.contact_table, half_width))
+    tables = dict(model.contact_tables) or {"": model.contact_table}
+    if len({id(t) for t in tables.values()}) == 1:
+        smoothed = model.with_contact(smoothed_table(model.contact_table, half_width))
+    else:  # a table per wheelset: each smoothed
+        from railsim.contact.contact_set import ContactSet
+
+        made = {id(t): smoothed_table(t, half_width) for t in tables.values()}
+        description = f"{model.contact_description}, smoothed ±{1e3 * half_width:g} mm"
+        smoothed = model.with_contact(ContactSet({w: made[id(t)] for w, t in tables.items()}, description))
     if "N_0" in model.params:  # the table's load is N_0 unless the model overrides it: keep what it has
         smoothed = smoothed.with_params(N_0=model.params["N_0"])
     return linear_critical_speed(smoothed, **search)

@@ -589,6 +589,10 @@ def check_contact(text: str, where: str, *, profiles: bool = True) -> None:
 
     try:
         name = parse_contact(text)
+        if name.contact_set is not None:
+            if profiles and not Path(name.contact_set).expanduser().is_file():
+                raise InputError(f"{name.contact_set}: no such contact-set file")
+            return
         if name.table is not None:
             if profiles:
                 from railsim.contact.table_file import read_contact_table
