@@ -104,11 +104,14 @@ def test_the_csv_is_the_file_to_the_last_bit(capsys, tmp_path, run_file, dataset
     out = tmp_path / "run.csv"
     rc, stdout, err = run_main(capsys, "export", str(run_file), "--csv", str(out))
     assert rc == 0, err
-    assert stdout.startswith(f"{out}: 501 rows (one per time step) x 207 columns: time, 62 states, 144 outputs")
     header, values = read_csv(out.read_text())
     names = [h.split(" [")[0] for h in header]
     states = dataset.attrs["state_names"].split()
     outputs = [v for v in dataset.data_vars if dataset[v].attrs.get("kind") == "output"]
+    columns = 1 + len(states) + len(outputs)
+    assert stdout.startswith(
+        f"{out}: 501 rows (one per time step) x {columns} columns: time, 62 states, {len(outputs)} outputs"
+    )
     assert names == ["time", *states, *outputs] and values.shape == (dataset.sizes["time"], len(names))
     assert header[:2] == ["time [s]", "y_w1 [m]"] and header[names.index("Q_L1")] == "Q_L1 [N]"
     for j, name in enumerate(names):
