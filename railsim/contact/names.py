@@ -32,7 +32,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from railsim.contact.profile_io import PROFILE_SUFFIXES
+from railsim.contact.profile_io import PROFILE_SUFFIXES, split_options
 from railsim.errors import InputError
 
 #: The rail a wheel named alone runs on.
@@ -109,7 +109,7 @@ def split_pair(name: str) -> tuple[str, str]:
     if _is_wheel(text):  # a wheel file alone
         return text, DEFAULT_RAIL
     for i in cuts:
-        if Path(text[:i].strip()).suffix.lower() in PROFILE_SUFFIXES:
+        if Path(split_options(text[:i])[0]).suffix.lower() in PROFILE_SUFFIXES:
             return text[:i], text[i + 1 :]
     raise InputError(
         f"contact {name!r}: expected WHEEL/RAIL (e.g. S1002/60E1 or flanged-cone:0.05/60E1) with a known wheel name"
@@ -123,6 +123,6 @@ def _is_wheel(text: str) -> bool:
     if low == WHEEL_PREFIXES[0] or low.startswith(WHEEL_PREFIXES[1:]):
         return True
     try:
-        return Path(text.strip()).expanduser().is_file()
+        return Path(split_options(text)[0]).expanduser().is_file()
     except (OSError, ValueError):
         return False

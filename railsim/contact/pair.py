@@ -33,7 +33,7 @@ from railsim.contact.geometry import (
     geometry_table,
 )
 from railsim.contact.profile import MAX_INCLINATION, head_inclination
-from railsim.contact.profile_io import MAX_FILE_BYTES, inclination_from_text, load_profile
+from railsim.contact.profile_io import MAX_FILE_BYTES, inclination_from_text, load_profile, split_options
 from railsim.contact.tables import ContactTable
 from railsim.errors import InputError
 
@@ -275,7 +275,10 @@ def _file_stamp(spec: str) -> tuple[int, int, str] | None:
     modification-time tick; files too large to be read as a profile get none
     (they are refused when read).
     """
-    path = Path(spec.strip()).expanduser()
+    try:
+        path = Path(split_options(spec)[0]).expanduser()
+    except InputError:
+        return None  # a bad option: refused when the profile is read
     try:
         st = path.stat()
         digest = (

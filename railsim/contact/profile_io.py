@@ -52,6 +52,24 @@ SIMPACK profile files use a track-frame z axis pointing **down**.
     point, its height is 0 to 6e-5 mm).  A
     :class:`~railsim.contact.profile.RailProfile` read from this file is
     therefore **canted**: do not cant it again.
+
+Options on the command line
+---------------------------
+A profile file's name may end in options in brackets, wherever a profile is
+named (``--wheel``, ``--rail``, ``--contact``, a contact-set TOML):
+``w.txt[mirror]`` negates the lateral coordinate, ``[z=down]`` the heights,
+``[units=m]`` reads metres, e.g. ``--wheel "measured.txt[mirror,z=down]"``
+(:func:`split_options`).
+
+MiniProf files
+--------------
+``.whl`` (wheel) and ``.ban`` (rail) files of the MiniProf instrument: header
+lines ``Key=Value`` (``ColumnDef=X,Y`` names the columns, X lateral and Y
+vertical in mm; ``XOffset``/``YOffset`` are added to them), a blank line, then
+one point per line.  The heights' sign and, for a wheel, the side of the
+flange are taken from the shape (the flange is made to point up, towards
+negative ``s``; a rail head up); a wheel measured from its flange back (all
+X >= 0) gets its tape circle 70 mm from it.
 """
 
 from __future__ import annotations
@@ -101,7 +119,11 @@ _SPLIT = re.compile(r"[,\s]+")
 _COMMENT = re.compile(r"[#!]")
 _DECIMAL_COMMA = re.compile(r"\d,\d")
 #: Suffixes that make a profile name a file path even when the file does not exist.
-PROFILE_SUFFIXES = (".prw", ".prr", ".txt", ".dat", ".csv", ".prf", ".whe", ".rai")
+PROFILE_SUFFIXES = (".prw", ".prr", ".txt", ".dat", ".csv", ".prf", ".whe", ".rai", ".whl", ".ban")
+#: MiniProf (Greenwood) wheel and rail measurement files.
+MINIPROF_SUFFIXES = (".whl", ".ban")
+#: Options after a profile file's name, in brackets: ``w.txt[mirror,z=down,units=m]``.
+_OPTIONS = re.compile(r"^(?P<path>.*\S)\s*\[(?P<options>[^\[\]]*)\]\s*$")
 
 #: Plausible lateral extent of a profile [m]: a wheel tread profile spans about 0.1-0.2 m, a rail
 #: head 0.07-0.1 m.  Outside these bounds the file's length unit is wrong (mm read as m, or m as mm).
@@ -422,7 +444,8 @@ def _check_shape(where: str, kind: str, x: np.ndarray, h: np.ndarray, lines: np.
         if head_down:
             raise ProfileError(
                 f"{where}: the rail head points down (heights negated?): a rail's height is z up, highest on"
-                " the crown (SIMPACK files: z down, mirror.z = 0); fix the sign of the heights"
+                " the crown (SIMPACK files: z down, mirror.z = 0); fix the sign of the heights (FILE[z=down] on the"
+                " command line)"
             )
         if flange_up or flange_down:
             width = (up or down)[1] * 1e3  # type: ignore[index]
@@ -441,11 +464,13 @@ def _check_shape(where: str, kind: str, x: np.ndarray, h: np.ndarray, lines: np.
         raise ProfileError(
             f"{where}: the wheel's flange points the wrong way (heights negated?): a wheel's height is its radius"
             " increment, largest on the flange (SIMPACK files: z down, mirror.z = 0); fix the sign of the heights"
+            " (FILE[z=down] on the command line)"
         )
     if flange_up and up[0] > 0.5 * (x[0] + x[-1]):  # type: ignore[index]
         raise ProfileError(
             f"{where}: the wheel's flange is on the field side (at the end of increasing lateral position):"
-            " the lateral axis must point away from the flange; mirror it (mirror=True, SIMPACK mirror.y)"
+            " the lateral axis must point away from the flange; mirror it (FILE[mirror] on the command line,"
+            " mirror=True in Python, SIMPACK mirror.y)"
         )
 
 
@@ -881,17 +906,168 @@ def load_profile(spec: str, kind: Kind) -> WheelProfile | RailProfile:
             return rail_60e1()
         if low == "uic60":
             return uic60()
+    key, options = split_options(key)
     p = Path(key).expanduser()
     other_kind = "rail" if kind == "wheel" else "wheel"
     other_names = {"s1002", "conical", "flanged-cone"} if kind == "rail" else {"60e1", "uic60"}
     other = low.split(":", 1)[0] in other_names
+    if options.given and not (_exists(p) or p.suffix.lower() in PROFILE_SUFFIXES):
+        raise ProfileError(f"{spec!r}: options in brackets apply to profile files, and {key!r} is not one")
     if _exists(p) or (not other and ("/" in key or "\\" in key or p.suffix.lower() in PROFILE_SUFFIXES)):
         lines = _read_lines(p)  # a missing file, a directory, ...: one line naming it
-        request = _Request(kind, p.stem)
+        request = _Request(kind, p.stem, options.mirror)
         if p.suffix.lower() in (".prw", ".prr") or _has_point_list(lines):
-            return _parse_simpack(str(p), lines, request, suffix=p.suffix.lower(), units=None)
-        return _parse_yz(str(p), lines, request, units="mm", z="up")
+            if options.z is not None:
+                raise ProfileError(f"{p}: a SIMPACK file says its orientation in its header (mirror.z): drop [z=...]")
+            return _parse_simpack(str(p), lines, request, suffix=p.suffix.lower(), units=options.units)
+        if p.suffix.lower() in MINIPROF_SUFFIXES or _is_miniprof(lines):
+            return _parse_miniprof(str(p), lines, request, units=options.units or "mm", z=options.z)
+        return _parse_yz(str(p), lines, request, units=options.units or "mm", z=options.z or "up")
     hint = f" ({spec!r} is a {other_kind} profile)" if other else ""
     raise ProfileError(
         f"unknown {kind} profile {spec!r}{hint}: expected one of {', '.join(names)} or a path to a profile file"
     )
+
+
+# ---------------------------------------------------------------------------
+# Options after a file name, and MiniProf files
+# ---------------------------------------------------------------------------
+
+
+class ProfileOptions(NamedTuple):
+    """What the options in brackets after a profile file's name ask (:func:`split_options`)."""
+
+    mirror: bool = False
+    z: Literal["up", "down"] | None = None
+    units: Literal["mm", "m"] | None = None
+
+    @property
+    def given(self) -> bool:
+        return self != ProfileOptions()
+
+
+def split_options(spec: str) -> tuple[str, ProfileOptions]:
+    """``"w.txt[mirror,z=down,units=m]"`` -> ``("w.txt", ProfileOptions(True, "down", "m"))``.
+
+    A name without brackets has no options.  Options: ``mirror`` (negate the lateral coordinate),
+    ``z=up|down`` (``down``: negate the heights), ``units=mm|m``; an unknown one raises
+    :class:`ProfileError` naming it.
+    """
+    m = _OPTIONS.match(spec.strip())
+    if not m:
+        return spec.strip(), ProfileOptions()
+    path, text = m.group("path").strip(), m.group("options")
+    mirror, z, units = False, None, None
+    for item in (t.strip() for t in text.split(",")):
+        key, sep, value = (v.strip().lower() for v in item.partition("="))
+        if item.lower() == "mirror":
+            mirror = True
+        elif key == "z" and value in ("up", "down"):
+            z = value
+        elif key == "units" and value in ("mm", "m"):
+            units = value
+        else:
+            raise ProfileError(
+                f"{spec!r}: unknown profile option {item!r} (the options are mirror, z=up|down and units=mm|m,"
+                " e.g. w.txt[mirror,z=down])"
+            )
+    return path, ProfileOptions(mirror, z, units)  # type: ignore[arg-type]
+
+
+_MINIPROF_KEY = re.compile(r"^\s*([A-Za-z][\w. ]*?)\s*=\s*(.*?)\s*$")
+_MINIPROF_COMMENTS = re.compile(r"[!\"%#]")
+#: A MiniProf wheel measured from its flange back has its tape circle this far from it [m] (EN 13715).
+MINIPROF_TAPE_CIRCLE = 0.070
+
+
+def _is_miniprof(lines: list[str]) -> bool:
+    """Whether a file starts with MiniProf's ``Key=Value`` header (a ``ColumnDef`` or ``XYPoints`` key)."""
+    for raw in lines[:200]:
+        m = _MINIPROF_KEY.match(raw)
+        if m and m.group(1) in ("ColumnDef", "XYPoints", "MPTypeNo", "MPSerNo"):
+            return True
+    return False
+
+
+def _parse_miniprof(
+    where: str, lines: list[str], request: _Request, *, units: str, z: str | None
+) -> WheelProfile | RailProfile:
+    """A MiniProf ``.whl``/``.ban`` file (module docstring); ``z`` None: the orientation from the shape."""
+    factor = _unit_factor(where, units)
+    header: dict[str, str] = {}
+    points = _Points(where)
+    columns = ["X", "Y"]
+    in_header = True
+    for lineno, raw in enumerate(lines, start=1):
+        text = _MINIPROF_COMMENTS.split(raw, maxsplit=1)[0]
+        if not text.strip():
+            if header:
+                in_header = False
+            continue
+        m = _MINIPROF_KEY.match(text)
+        if m and not _is_number_line(text):
+            if not in_header:
+                raise ProfileError(f"{where}: line {lineno}: header key {m.group(1)!r} after the points")
+            header[m.group(1)] = m.group(2)
+            if m.group(1) == "ColumnDef":
+                columns = [c.strip().upper() for c in m.group(2).split(",") if c.strip()]
+                if "X" not in columns or "Y" not in columns:
+                    raise ProfileError(f"{where}: line {lineno}: ColumnDef={m.group(2)!r} names no X and Y columns")
+            continue
+        in_header = False
+        values = _parse_numbers(where, lineno, text, (len(columns),) if len(columns) > 2 else (2, 3, 4, 5, 6))
+        points.rows.append([values[columns.index("X")], values[columns.index("Y")]])
+        points.linenos.append(lineno)
+        if len(points.rows) > MAX_PROFILE_POINTS:
+            raise ProfileError(f"{where}: line {lineno}: more than {MAX_PROFILE_POINTS} points; {_THIN_OUT}")
+    if len(points.rows) < MIN_PROFILE_POINTS:
+        raise ProfileError(f"{where}: needs at least {MIN_PROFILE_POINTS} points, found {len(points.rows)}")
+    offsets = []
+    for key in ("XOffset", "YOffset"):
+        text = header.get(key, header.get(key.replace("Offset", "offset"), "0"))
+        try:
+            offsets.append(float(text.split()[0]) if text.strip() else 0.0)
+        except ValueError:
+            raise ProfileError(f"{where}: {key}={text!r} is not a number") from None
+    data = np.asarray(points.rows, dtype=float)
+    x = (data[:, 0] + offsets[0]) * factor
+    h = (data[:, 1] + offsets[1]) * factor
+    order = np.argsort(x, kind="stable")
+    x, h, linenos = x[order], h[order], np.asarray(points.linenos)[order]
+    if request.mirror:
+        x = -x[::-1]
+        h, linenos = h[::-1], linenos[::-1]
+    notes = f"read in {units} (MiniProf); FILE[units=m] reads metres"
+    if z == "down":
+        h = -h
+    elif z is None:
+        h = _upright(x, h, request.kind)
+    flange_back = request.flange_back
+    if request.kind == "wheel":
+        up = _top_width(x, h, _SHAPE_DEPTH)
+        if not request.mirror and up is not None and up[1] < _HEAD_MIN_WIDTH and up[0] > 0.5 * (x[0] + x[-1]):
+            x, h, linenos = -x[::-1], h[::-1], linenos[::-1]  # the flange on the field side: measured mirrored
+        if flange_back is None and x[0] >= -1e-3 and x[-1] > 0:
+            flange_back = MINIPROF_TAPE_CIRCLE  # measured from the flange back
+    request = request._replace(flange_back=flange_back)
+    return _build_profile(where, request, x, h, linenos, units_note=notes)
+
+
+def _is_number_line(text: str) -> bool:
+    try:
+        [float(t) for t in _SPLIT.split(text.strip()) if t]
+    except ValueError:
+        return False
+    return True
+
+
+def _upright(x: np.ndarray, h: np.ndarray, kind: str | None) -> np.ndarray:
+    """The heights with the wheel's flange (a narrow top) or the rail's head (a broad top) pointing up."""
+    up, down = _top_width(x, h, _SHAPE_DEPTH), _top_width(x, -h, _SHAPE_DEPTH)
+    if kind == "rail":
+        wrong = (down is not None and down[1] >= _HEAD_MIN_WIDTH) and not (up is not None and up[1] >= _HEAD_MIN_WIDTH)
+    else:
+        flange_up = up is not None and up[1] < _HEAD_MIN_WIDTH
+        flange_down = down is not None and down[1] < _HEAD_MIN_WIDTH
+        wrong = flange_down and not flange_up
+    return -h if wrong else h
