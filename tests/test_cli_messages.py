@@ -96,3 +96,12 @@ def test_progress_in_a_log_is_plain_lines(capsys):
     assert main(argv) == 0
     err = capsys.readouterr().err
     assert "\r" not in err and "lyapunov: t =" in err
+
+
+def test_a_users_spec_is_named_before_the_run(capsys):
+    spec = Path(__file__).resolve().parents[1] / "modelgen" / "vehicles" / "single_wheelset.toml"
+    rc = main(["simulate", "--spec", str(spec), "--speed", "100", "--aero", "none", "--t-end", "0.05", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0 and out.startswith("{")
+    lines = [line for line in err.splitlines() if "vehicle 'single_wheelset'" in line]
+    assert lines == [f"railsim simulate: vehicle 'single_wheelset' from {spec} (6 states), contact S1002/60E1 1:40"]

@@ -338,6 +338,12 @@ def load_model(args) -> object:
             "k_unsteady); use --aero none"
         )
     args.aero = model.aero  # what the command prints and reports
+    if spec:  # a user's vehicle: say which, before anything is computed (stderr; stdout stays the command's)
+        print(
+            f"railsim {args.command}: vehicle {model.name!r} from {spec} ({model.n_states} states),"
+            f" contact {model.contact_description}",
+            file=sys.stderr,
+        )
     for k, (v, source) in sources.items():
         if k not in model.params:
             raise UsageError(f"{source}: {unknown_parameter(k, model.params)}")
