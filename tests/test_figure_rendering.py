@@ -290,9 +290,18 @@ def test_stability_figure_keeps_to_the_hunting_band_with_a_short_title(closing):
     notes = [t for t in fig.axes[5].texts if t.get_text().startswith("note: ")]
     assert len(notes) == 1 and notes[0].get_fontsize() < 8 and "\n" in notes[0].get_text()
     locus, damping, freq = fig.axes[:3]
-    for ax in (locus, freq):
-        f = np.concatenate([np.asarray(ln.get_ydata(), dtype=float) for ln in ax.lines if len(ln.get_ydata()) > 2])
-        assert np.nanmax(f) <= figures.HUNTING_BAND_HZ  # no 50 Hz contact-jump artefacts, no 400 Hz modes
+    # above the hunting band only modes that become unstable are drawn (the 50 Hz contact-jump mode that
+    # crosses at the linear critical speed), never a damped 400 Hz mode
+    unstable = figures.unstable_modes(sweep)
+    curves = [ln for ln in locus.lines if len(ln.get_ydata()) > 2]
+    for ln in curves:
+        if np.nanmax(np.asarray(ln.get_ydata(), dtype=float)) > figures.HUNTING_BAND_HZ:
+            assert ln.get_linewidth() == figures.UNSTABLE_LINE_WIDTH, ln.get_label()
+    assert sum(ln.get_linewidth() == figures.UNSTABLE_LINE_WIDTH for ln in curves) == min(len(unstable), 12)
+    zeta_all = np.concatenate(
+        [np.asarray(ln.get_ydata(), dtype=float) for ln in damping.lines if len(ln.get_ydata()) > 2]
+    )
+    assert (np.nanmin(zeta_all) < 0.0) == bool(unstable)  # the crossing is in view
     lo, hi = damping.get_ylim()
     assert lo < 0.0 < hi <= 1.1 * figures.DAMPING_VIEW_TOP
     zeta = np.concatenate([np.asarray(ln.get_ydata(), dtype=float) for ln in damping.lines if len(ln.get_ydata()) > 2])

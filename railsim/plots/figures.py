@@ -661,6 +661,8 @@ def plot_stability(
 HUNTING_BAND_HZ = 30.0
 #: Highest damping ratio in view in the stability figure's damping panel (the least-damped modes matter).
 DAMPING_VIEW_TOP = 0.5
+#: Line width of a mode that becomes unstable in the stability figure (the others: 1.1).
+UNSTABLE_LINE_WIDTH = 2.4
 
 
 def _band(s: np.ndarray, max_hz: float | None, *, oscillatory: bool = False) -> np.ndarray:
@@ -681,9 +683,21 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
     """The figure of :func:`plot_stability`: laid out, unsaved (its arguments but ``path``)."""
     plt = _pyplot()
     band = HUNTING_BAND_HZ if max_hz is None else float(max_hz)
-    modes = least_damped_modes(sweep, max_modes, max_hz=band)
+    # a mode that becomes unstable is drawn whatever its frequency (the band hides only damped modes)
+    unstable = unstable_modes(sweep)
+    modes = list(dict.fromkeys([*unstable, *least_damped_modes(sweep, max_modes, max_hz=band)]))[:max_modes]
+    unstable = [m for m in unstable if m in modes]
     colours = distinct_colours(len(modes))
-    labels = mode_labels(sweep, modes, max_hz=band)
+    # an unstable mode is labelled where it is least damped over the whole sweep, the others within the band
+    named = dict(zip(unstable, mode_labels(sweep, unstable, max_hz=None), strict=True))
+    damped = [m for m in modes if m not in named]
+    named.update(zip(damped, mode_labels(sweep, damped, max_hz=band), strict=True))
+    labels = []
+    for m in modes:
+        label = named[m]
+        while label in labels:  # the two groups were made unique each on its own
+            label += "'"
+        labels.append(label)
     speeds_kmh = kmh(np.asarray(sweep.values, dtype=float))
     fig, axes = plt.subplots(2, 3, figsize=(16, 9.2))
     locus, damping, freq, trans, rot, legend = axes.ravel()
@@ -691,22 +705,32 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
         s = sweep.track(m)
         f = np.abs(s.imag) / (2 * np.pi)
         zeta = -s.real / np.maximum(np.abs(s), 1e-300)
-        keep, osc = _band(s, band), _band(s, band, oscillatory=True)
+        mode_band = None if m in unstable else band
+        keep, osc = _band(s, mode_band), _band(s, mode_band, oscillatory=True)
         re = _masked(s.real, keep)
-        locus.plot(re, _masked(f, keep), "-", color=colour, lw=1.1, label=label)
+        lw = UNSTABLE_LINE_WIDTH if m in unstable else 1.1  # a mode that becomes unstable: a thick line
+        locus.plot(re, _masked(f, keep), "-", color=colour, lw=lw, label=label)
         locus.plot(re[0], f[0], "o", color=colour, mfc="white", ms=4)
         locus.plot(re[-1], f[-1], "o", color=colour, ms=4)
-        damping.plot(speeds_kmh, _masked(zeta, osc), "-", color=colour, lw=1.1)
-        freq.plot(speeds_kmh, _masked(f, osc), "-", color=colour, lw=1.1)
+        damping.plot(speeds_kmh, _masked(zeta, osc), "-", color=colour, lw=lw)
+        freq.plot(speeds_kmh, _masked(f, osc), "-", color=colour, lw=lw)
     xlim, ylim = root_locus_limits(sweep, modes, max_hz=band)
+    if unstable:  # the unstable modes in view, whatever their frequency and growth rate
+        top = max(float(np.max(np.abs(sweep.track(m).imag))) for m in unstable) / (2 * np.pi)
+        right = max(float(np.max(sweep.track(m).real)) for m in unstable)
+        ylim = (ylim[0], max(ylim[1], 1.1 * top))
+        xlim = (xlim[0], max(xlim[1], right + 0.1 * (xlim[1] - xlim[0])))
     locus.axvline(0.0, color="k", lw=0.6)
     locus.set(xlim=xlim, ylim=ylim, xlabel="Re s [1/s]", ylabel="Im s / 2π [Hz]")
     locus.set_title(f"(a) root locus, {speeds_kmh[0]:.0f} (○) to {speeds_kmh[-1]:.0f} km/h (●)", fontsize=10)
     damping.axhline(0.0, color="k", lw=0.6)
     damping.set(
-        xlabel="speed [km/h]", ylabel="damping ratio −Re s / |s| [-]", ylim=_damping_limits(sweep, modes, max_hz=band)
+        xlabel="speed [km/h]",
+        ylabel="damping ratio −Re s / |s| [-]",
+        ylim=_damping_limits(sweep, modes, max_hz=band, unstable=unstable),
     )
-    damping.set_title(f"(b) damping ratio, modes up to {band:g} Hz", fontsize=10)
+    extra = " and the unstable (thick)" if unstable else ""
+    damping.set_title(f"(b) damping ratio, modes up to {band:g} Hz{extra}", fontsize=10)
     freq.set(xlabel="speed [km/h]", ylabel="damped frequency [Hz]", ylim=(0.0, ylim[1]))
     freq.set_title("(c) frequency", fontsize=10)
     for ax in (locus, damping, freq):
@@ -748,7 +772,7 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
         loc="upper center",
         fontsize=8,
         frameon=False,
-        title=f"tracked modes up to {band:g} Hz: dominant DOFs (frequency where least damped)",
+        title=f"tracked modes up to {band:g} Hz{extra}: dominant DOFs (frequency where least damped)",
         title_fontsize=8,
     )
     note = getattr(sweep, "note", "")
@@ -870,20 +894,27 @@ def root_locus_limits(
     return (lo - width, hi + 0.25 * width), (0.0, 1.1 * f_top if f_top > 0 else 1.0)
 
 
-def _damping_limits(sweep, modes, *, max_hz: float | None = None) -> tuple[float, float]:
-    """Damping ratios of ``modes`` (their oscillatory points at or below ``max_hz`` [Hz]) with a margin, up to
-    :data:`DAMPING_VIEW_TOP`, 0 always in view."""
+def unstable_modes(sweep) -> list[int]:
+    """Tracked modes whose real part reaches 0 somewhere in the sweep, the largest real part first."""
+    n = sweep.tracks.shape[1]
+    peaks = {m: float(np.max(np.asarray(sweep.track(m)).real)) for m in range(n)}
+    return sorted((m for m in range(n) if peaks[m] >= 0.0), key=lambda m: -peaks[m])
+
+
+def _damping_limits(sweep, modes, *, max_hz: float | None = None, unstable=()) -> tuple[float, float]:
+    """Damping ratios of ``modes`` (their oscillatory points at or below ``max_hz`` [Hz], all points of the
+    ``unstable`` ones) with a margin, up to :data:`DAMPING_VIEW_TOP`, 0 always in view."""
     z = [np.zeros(0)]
     for m in modes:
         s = np.asarray(sweep.track(m))
-        keep = _band(s, max_hz, oscillatory=True)
+        keep = _band(s, None if m in unstable else max_hz, oscillatory=True)
         z.append((-s.real / np.maximum(np.abs(s), 1e-300))[keep])
     zeta = np.concatenate(z)
     if zeta.size == 0:
         return -0.1, 1.0
     lo, hi = min(float(np.min(zeta)), 0.0), min(max(float(np.max(zeta)), 0.0), DAMPING_VIEW_TOP)
     pad = 0.08 * max(hi - lo, 1e-3)
-    return lo - pad, hi + pad
+    return lo - pad, min(hi + pad, 1.08 * DAMPING_VIEW_TOP)
 
 
 def critical_shape(point, k: int = 0) -> dict[str, complex]:
