@@ -198,7 +198,8 @@ def jump_warnings(table: ContactTable, states, x_eq, jumps: list[ContactJump] | 
     Parameters
     ----------
     table : ContactTable
-        The table the model was linearised with.
+        The table the model was linearised with (a wheelset with a table of its own,
+        ``states.contact_tables``, is checked against that one).
     states : model
         The model linearised (its wheelsets from its state roles, :func:`wheelset_states`).
     x_eq : array_like
@@ -208,11 +209,15 @@ def jump_warnings(table: ContactTable, states, x_eq, jumps: list[ContactJump] | 
     """
     jumps = table_jumps(table) if jumps is None else jumps
     x = np.asarray(x_eq, dtype=float)
-    dy = table.dy
+    own = getattr(states, "contact_tables", {}) or {}  # a vehicle whose wheelsets have tables of their own
+    found = {id(table): jumps}
     out = []
     for number, index, name in wheelset_states(states):
-        y = float(x[index])
-        for j in jumps:
+        t = own.get(name.removeprefix("y_"), table)
+        if id(t) not in found:
+            found[id(t)] = table_jumps(t)
+        y, dy = float(x[index]), t.dy
+        for j in found[id(t)]:
             if j.lo - dy <= y <= j.hi + dy:
                 out.append(JumpWarning(number, name, y, j, dy))
                 break
