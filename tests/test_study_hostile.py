@@ -126,7 +126,8 @@ def _parse(levels: list[float], param: str, units: dict[str, str]):
 def test_random_non_physical_levels_are_refused_naming_the_level(units, data):
     positive = sorted(k for k, u in units.items() if u in POSITIVE_UNITS)  # masses, inertias, moduli
     nonnegative = sorted(k for k, u in units.items() if u in NONNEGATIVE_UNITS)  # stiffnesses, dampings
-    param = data.draw(st.sampled_from(positive + nonnegative))
+    # not factor 1's K_py: a parameter in two factors is refused for that before its levels are looked at
+    param = data.draw(st.sampled_from([k for k in positive + nonnegative if k != "K_py"]))
     bad = data.draw(
         (NEGATIVE | BAD_ANY) if param in positive else (NEGATIVE.filter(lambda v: v < 0) | BAD_ANY),
         label="bad level",
