@@ -201,3 +201,21 @@ def test_placed_wheels_touch_their_rails_at_the_contact_points():
             assert g.min() > -2e-5 and g.min() < 2e-5, sec.y  # touches, does not sink in (20 um of sampling)
         cy, cz = sec.contact_right
         assert np.min(np.hypot(wy - cy, wz - cz)) < 2e-4  # the contact point is on the placed wheel
+
+
+def test_a_study_names_its_contact_files_relative_to_itself(tmp_path, monkeypatch):
+    from railsim.studies.spec import load_study
+
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "wheels.toml").write_text("[wheelset.w1]\nradius_left_mm = 430.5\n")
+    text = (
+        '[study]\ndesign = "full"\nresponse = "linear_critical_speed"\naero = "steady"\ncontact = "{}"\n'
+        '[[factor]]\nparam = "K_py"\nlevels = [6.0e6, 9.0e6]\n'
+    )
+    (folder / "s.toml").write_text(text.format("wheels.toml"))
+    monkeypatch.chdir(tmp_path)  # not the study's folder
+    spec = load_study(folder / "s.toml")
+    assert spec.contact == str((folder / "wheels.toml").resolve())
+    (folder / "s2.toml").write_text(text.format("S1002/60E1"))
+    assert load_study(folder / "s2.toml").contact == "S1002/60E1"  # names stay names

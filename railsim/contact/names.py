@@ -126,3 +126,33 @@ def _is_wheel(text: str) -> bool:
         return Path(split_options(text)[0]).expanduser().is_file()
     except (OSError, ValueError):
         return False
+
+
+def anchored(name: str, base: Path) -> str:
+    """``name`` with its relative file paths made absolute against the folder ``base`` where they exist there.
+
+    A study file names its contact relative to itself: ``table:functions.csv``, ``wheels.toml`` or a profile
+    pair of files (rewritten as ``WHEEL::RAIL``).  Names and paths not found under ``base`` are left as
+    they are (they are looked up where the command runs, and refused there if missing).
+    """
+
+    def here(path: str) -> str:
+        file, sep, options = path.strip().partition("[")
+        candidate = Path(file.strip()).expanduser()
+        if candidate.is_absolute() or not (base / candidate).is_file():
+            return path.strip()
+        return str((base / candidate).resolve()) + (sep + options if sep else "")
+
+    text = name.strip()
+    if text.lower().startswith(TABLE):
+        return TABLE + here(text[len(TABLE) :])
+    if text.lower().endswith(".toml"):
+        return here(text)
+    if text.lower().startswith(CONICAL) and not any(sep in text for sep in (*PAIR_SEPARATORS, "/")):
+        return text
+    try:
+        wheel, rail = split_pair(text)
+    except InputError:
+        return text
+    new_wheel, new_rail = here(wheel), here(rail)
+    return text if (new_wheel, new_rail) == (wheel, rail) else f"{new_wheel}::{new_rail}"

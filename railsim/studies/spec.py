@@ -40,6 +40,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from railsim.contact.names import anchored
 from railsim.errors import InputError, UnknownNameError, unknown_parameter
 from railsim.model.parameters import MAX_SPEED, check_parameter
 from railsim.studies.analysis import Factor
@@ -252,6 +253,8 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None, known
             )
         options = {k: _number(v, f"{source}: [study] response {k}") for k, v in table.items()}
     parameters = {k: _number(v, f"{source}: [parameters] {k}") for k, v in _table(data, "parameters", source).items()}
+    # files the study names (its contact's, a measured track) are read from the study file's folder
+    study_folder = Path(source).parent if source and not source.startswith("<") else Path.cwd()
     raw = data.get("factor", [])
     if not isinstance(raw, list) or not raw:
         raise StudyError(f"{source}: needs at least one [[factor]] with param and levels")
@@ -290,7 +293,7 @@ def parse_study(data: dict, source: str = "<study>", *, known_params=None, known
         response=kind,
         aero=aero,
         factors=factors,
-        contact=study.get("contact"),
+        contact=None if study.get("contact") is None else anchored(study["contact"], study_folder),
         name=study.get("name", ""),
         parameters=parameters,
         options=options,
