@@ -219,3 +219,14 @@ def test_a_study_names_its_contact_files_relative_to_itself(tmp_path, monkeypatc
     assert spec.contact == str((folder / "wheels.toml").resolve())
     (folder / "s2.toml").write_text(text.format("S1002/60E1"))
     assert load_study(folder / "s2.toml").contact == "S1002/60E1"  # names stay names
+
+
+def test_contact_command_lists_a_contact_set(sets, capsys):
+    rc, out, err = run_main(capsys, "contact", "--contact", str(sets / "mixed.toml"), "--json")
+    assert rc == 0, err
+    data = json.loads(out)
+    rows = {tuple(r["wheelsets"]): r for r in data["wheelsets"]}
+    assert set(rows) == {("w1", "w2", "w4"), ("w3",)}
+    # the flanged cone's tread: 0.05 at every amplitude up to the flange, S1002/60E1 its 0.183 at 3 mm
+    assert rows[("w3",)]["equivalent_conicity"]["3"] == pytest.approx(0.05, abs=0.005)
+    assert rows[("w1", "w2", "w4")]["equivalent_conicity"]["3"] == pytest.approx(0.1835, abs=2e-3)

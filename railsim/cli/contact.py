@@ -27,6 +27,8 @@ def cmd_contact(args) -> int:
         from railsim.contact.names import parse_contact
 
         parsed = parse_contact(args.contact)
+        if parsed.contact_set is not None:
+            return _contact_set(args, parsed.contact_set)
         if parsed.table is not None:
             return _tabulated_contact(args, parsed.table)
         if parsed.analytic:
@@ -192,4 +194,46 @@ def _tabulated_contact(args, path: str) -> int:
     print(f"equivalent conicity (EN 15302, Klingel): {values}")
     if args.plot is not None:
         print(f"plot: {args.plot}")
+    return 0
+
+
+def _contact_set(args, path: str) -> int:
+    """``railsim contact --contact wheels.toml``: what each wheelset runs on and its equivalent conicity."""
+    import numpy as np
+
+    from railsim.contact.conicity import conicity_curve
+    from railsim.contact.pair import CONICITY_AMPLITUDES
+    from railsim.model.vehicle import load_vehicle
+
+    if args.plot is not None:
+        raise UsageError(f"--plot: give one wheelset's contact of {path} (--contact W/R or table:FILE) to draw it")
+    overrides = parse_param_overrides(args.param, args.params)
+    model = load_vehicle(aero="none", contact=path, **overrides)
+    r0, a0 = model.params["r_0"], model.params["a_0"]
+    rows = []
+    for table in {id(t): t for t in model.contact_tables.values()}.values():
+        wheelsets = [w for w, t in model.contact_tables.items() if t is table]
+        dr = table.channels["r_R"] - table.channels["r_L"]
+        reach = 0.95 * min(-float(table.y[0]), float(table.y[-1]))
+        amps = [a for a in CONICITY_AMPLITUDES if a < reach]
+        values = conicity_curve(table.y, dr, np.array(amps), r0, a0)
+        k0 = int(np.argmin(np.abs(table.y)))
+        rows.append(
+            {
+                "wheelsets": wheelsets,
+                "pair": table.description,
+                "delta_r_at_centre": float(dr[k0]),
+                "equivalent_conicity": {f"{1e3 * a:g}": float(v) for a, v in zip(amps, values, strict=True)},
+            }
+        )
+    if args.json:
+        print_json({"contact": model.contact_description, "wheelsets": rows})
+        return 0
+    print(model.contact_description)
+    for row in rows:
+        conicity = ", ".join(f"{a} mm: {v:.3f}" for a, v in row["equivalent_conicity"].items())
+        print(
+            f"  {', '.join(row['wheelsets'])}: {row['pair']}; Δr(0) = {1e3 * row['delta_r_at_centre']:+.3f} mm;"
+            f" equivalent conicity {conicity}"
+        )
     return 0
