@@ -347,3 +347,81 @@ def test_simulate_on_a_tabulated_contact(dytsi_path, capsys):
     )
     assert rc == 0, err
     assert json.loads(out)["contact"] == f"table:{DYTSI}"
+
+
+# ---------------------------------------------------------------------------
+# hostile files: every failure is the one-line error, never a traceback
+# ---------------------------------------------------------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_TOKENS = st.sampled_from(
+    [
+        "y [mm]",
+        "r [mm]",
+        "delta [rad]",
+        "a [mm]",
+        "b [mm]",
+        "r_L [m]",
+        "phi_w [rad]",
+        "nan",
+        "1e400",
+        "-3",
+        "0",
+        "430",
+        "0.03",
+        "6",
+        "# asymmetric",
+        "# normal_load = x",
+        '"rh(51)"',
+        "",
+        ",",
+        ";",
+        "\t",
+        "[",
+        "]",
+        "x",
+    ]
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(lines=st.lists(st.lists(_TOKENS, max_size=8).map(" ".join), max_size=12))
+def test_random_tables_fail_in_one_line(tmp_path, lines):
+    path = tmp_path / "h.csv"
+    path.write_text("\n".join(lines) + "\n")
+    try:
+        read_contact_table(path)
+    except ContactTableError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith(str(path))
+
+
+_HEADERS = st.sampled_from(
+    [
+        "y [mm], r [mm], delta [rad], a [mm], b [mm]",
+        "y [mm], r_L [mm], r_R [mm], delta_L [rad], delta_R [rad], a_L [mm], b_L [mm], a_R [mm], b_R [mm]",
+        "y [m], dr [m], delta [deg], A [1/m], B [1/m]",
+        "y [mm], r [mm], delta [rad], a [mm], b [mm], phi_w [rad], N [kN]",
+    ]
+)
+_VALUES = st.floats(allow_nan=True, allow_infinity=True) | st.floats(min_value=-20, max_value=20)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(header=_HEADERS, data=st.data())
+def test_random_numbers_under_a_valid_header_fail_in_one_line(tmp_path, header, data):
+    n = len(header.split(","))
+    rows = data.draw(st.lists(st.lists(_VALUES, min_size=n, max_size=n), max_size=30))
+    increasing = data.draw(st.booleans())
+    if increasing and rows:  # a column y that increases through 0, so that the checks behind it are reached
+        ys = np.linspace(-8.0, 8.0, len(rows))
+        rows = [[y, *r[1:]] for y, r in zip(ys, rows)]
+    path = tmp_path / "v.csv"
+    path.write_text(header + "\n" + "\n".join(", ".join(repr(v) for v in r) for r in rows) + "\n")
+    try:
+        c = read_contact_table(path)
+    except ContactTableError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith(str(path))
+    else:  # what was accepted is a usable table
+        assert np.all(np.isfinite(c.table().cubic_coefficients()))

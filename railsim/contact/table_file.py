@@ -646,7 +646,11 @@ def _contact(
                     f" sums 'A{side}' and 'B{side}'"
                 )
             load = out["N"] if "N" in out else np.full_like(grid, file_load or normal_load)
-            out["a"], out["b"] = hertz_semi_axes_array(load, out["A"], out["B"], young_modulus, poisson)
+            try:
+                out["a"], out["b"] = hertz_semi_axes_array(load, out["A"], out["B"], young_modulus, poisson)
+            except ValueError as exc:
+                side = "" if one_wheel else f"_{s}"
+                raise ContactTableError(f"{where}: columns 'A{side}', 'B{side}': no Hertz ellipse ({exc})") from None
             if "semi-axes from A, B (Hertz)" not in derived:
                 derived.append("semi-axes from A, B (Hertz)")
         load = out.get("N")
@@ -655,7 +659,11 @@ def _contact(
         if load is not None:
             scale = np.cbrt(normal_load / load)
             out["a"], out["b"] = out["a"] * scale, out["b"] * scale
-        computed = kalker_coefficients(out["a"] / out["b"], poisson)
+        try:
+            computed = kalker_coefficients(out["a"] / out["b"], poisson)
+        except ValueError as exc:
+            side = "" if one_wheel else f"_{s}"
+            raise ContactTableError(f"{where}: columns 'a{side}', 'b{side}': no Kalker coefficients ({exc})") from None
         missing = [c for c in ("C11", "C22", "C23", "C33") if c not in out]
         for c, v in zip(("C11", "C22", "C23", "C33"), computed, strict=True):
             out.setdefault(c, np.asarray(v, dtype=float))
