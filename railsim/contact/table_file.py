@@ -453,7 +453,12 @@ def _csv_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np
         quantity, side = _canonical(where, name)
         if (quantity, side) in columns:
             raise ContactTableError(f"{where}: column {name!r} is given twice")
-        columns[(quantity, side)] = values[:, j] * _unit_factor(where, name, quantity, unit)
+        with np.errstate(over="ignore"):
+            scaled = values[:, j] * _unit_factor(where, name, quantity, unit)
+        if not np.all(np.isfinite(scaled)):
+            k = int(np.argmax(~np.isfinite(scaled)))
+            raise ContactTableError(f"{where}: column {name!r}, row {k + 1}: {values[k, j]:g} {unit} is out of range")
+        columns[(quantity, side)] = scaled
     return columns, directives, header_line
 
 
