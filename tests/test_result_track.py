@@ -16,7 +16,7 @@ import railsim
 from railsim.errors import InputError, ResultFileError
 from railsim.model.track_input import TABLE_CHANNELS as TRACK_CHANNELS
 from railsim.model.track_input import TrackTable
-from railsim.running.result import CHECKSUM_ATTR, TRACK_COORD, SimulationResult, checksum
+from railsim.running.result import CHECKSUM_ATTR, TRACK_COORD, TRACK_TABLE_VAR, SimulationResult, checksum
 from railsim.running.simulate import simulate
 from railsim.stability.equilibrium import initial_state
 from railsim.track import synthetic_track
@@ -89,17 +89,27 @@ def test_the_track_table_round_trips_exactly_and_the_checksum_verifies(run, save
 
 def test_the_track_variables_say_what_they_are(run):
     ds = run.to_xarray()
-    k = np.arange(run.track.n_points)
-    np.testing.assert_array_equal(ds[TRACK_COORD].values, run.track.s0 + run.track.ds * k)
+    assert dict(ds.sizes) == {"time": run.t.size}  # no dimension but time: to_dataframe is one row per step
+    assert len(ds.to_dataframe()) == run.t.size
+    table = ds[TRACK_TABLE_VAR]
+    assert table.dims == () and table.attrs["kind"] == "track table"
+    assert (table.attrs["grid_start_m"], table.attrs["spacing_m"]) == (run.track.s0, run.track.ds)
+    # the track under the car body's centre, start + V t, as time series named by channel
+    s = run.track.start + run.params["V"] * run.t
+    np.testing.assert_allclose(ds[TRACK_COORD].values, s, rtol=0, atol=1e-12)
     assert ds[TRACK_COORD].attrs["units"] == "m"
+    grid = run.track.s0 + run.track.ds * np.arange(run.track.n_points)
     for name, unit, axis in (
         ("alignment", "m", "+ to the right"),
         ("level", "m", "+ downward"),
         ("cross_level", "rad", "+ when the right rail is lower"),
     ):
         v = ds[name]
-        assert v.dims == (TRACK_COORD,) and v.attrs["units"] == unit and v.attrs["kind"] == "track"
+        assert v.dims == ("time",) and v.attrs["units"] == unit and v.attrs["kind"] == "track"
         assert axis in v.attrs["long_name"] and "model axes" in v.attrs["long_name"]
+        assert table.attrs[f"units_{name}"] == unit
+        np.testing.assert_array_equal(table.attrs[f"table_{name}"], run.track.channels[name])
+        np.testing.assert_allclose(v.values, np.interp(s, grid, run.track.channels[name]), rtol=0, atol=1e-15)
 
 
 def test_the_track_is_neither_a_state_nor_an_output(run, saved, rough):
@@ -112,9 +122,9 @@ def test_the_track_is_neither_a_state_nor_an_output(run, saved, rough):
 def test_a_changed_track_value_is_caught_by_the_checksum(saved, tmp_path):
     with xr.open_dataset(saved["plain"], engine="scipy") as ds:
         changed = ds.load()
-    level = changed["level"].values.copy()
+    level = np.array(changed[TRACK_TABLE_VAR].attrs["table_level"])
     level[len(level) // 2] += 1e-4
-    changed["level"] = changed["level"].copy(data=level)
+    changed[TRACK_TABLE_VAR].attrs["table_level"] = level
     path = tmp_path / "changed.nc"
     changed.to_netcdf(path, engine="scipy")
     with pytest.raises(ResultFileError, match="does not match the checksum"):
@@ -123,7 +133,8 @@ def test_a_changed_track_value_is_caught_by_the_checksum(saved, tmp_path):
 
 def test_a_track_table_without_a_channel_is_a_damaged_file(saved, tmp_path):
     with xr.open_dataset(saved["plain"], engine="scipy") as ds:
-        damaged = ds.load().drop_vars("level")
+        damaged = ds.load()
+    del damaged[TRACK_TABLE_VAR].attrs["table_level"]
     damaged.attrs[CHECKSUM_ATTR] = checksum(damaged)
     path = tmp_path / "damaged.nc"
     damaged.to_netcdf(path, engine="scipy")
@@ -190,3 +201,20 @@ def test_simulate_on_a_synthetic_track_keeps_what_the_outputs_need(capsys, tmp_p
     assert back.track is not None and "german-low" in back.track.description
     y = back.compute_outputs(railsim.load_vehicle(aero="steady"))
     assert np.abs(y[:, back.output_names.index("z_t1")]).max() > 0.0
+
+
+def test_a_file_with_the_table_over_track_distance_still_loads(run, tmp_path):
+    # the layout before the table moved into the attributes of track_table: a dimension track_distance
+    ds = run.to_xarray().drop_vars([TRACK_TABLE_VAR, TRACK_COORD, *TRACK_CHANNELS])
+    grid = run.track.s0 + run.track.ds * np.arange(run.track.n_points)
+    ds = ds.assign_coords(
+        {TRACK_COORD: (TRACK_COORD, grid, {"units": "m", "grid_start_m": run.track.s0, "spacing_m": run.track.ds})}
+    )
+    for c in TRACK_CHANNELS:
+        ds[c] = ((TRACK_COORD,), run.track.channels[c], {"kind": "track"})
+    ds.attrs[CHECKSUM_ATTR] = checksum(ds)
+    ds.to_netcdf(tmp_path / "before.nc", engine="scipy")
+    back = SimulationResult.load(tmp_path / "before.nc")
+    for c in TRACK_CHANNELS:
+        np.testing.assert_array_equal(back.track.channels[c], run.track.channels[c])
+    assert (back.track.s0, back.track.ds) == (run.track.s0, run.track.ds)

@@ -140,8 +140,11 @@ def test_events_say_which_one_fired(tmp_path):
     back = SimulationResult.load(r.save(tmp_path / "events.nc"))
     np.testing.assert_array_equal(back.event_index, r.event_index)
     np.testing.assert_array_equal(back.event_t, r.event_t)
+    # the events are attributes of one 0-d variable: the file keeps the single dimension time
+    ds = r.to_xarray()
+    assert dict(ds.sizes) == {"time": r.t.size} and ds["events"].attrs["n_events"] == r.event_t.size
     # a file written before event_index was stored still loads, with no indices
-    ds = r.to_xarray().drop_vars("event_index")
+    del ds["events"].attrs["event_index"]
     ds.to_netcdf(tmp_path / "old.nc", engine="scipy")
     from railsim.running.result import ResultFileWarning
 

@@ -31,7 +31,13 @@ from typing import TextIO
 import numpy as np
 
 from railsim.errors import InputError, UnknownNameError
-from railsim.running.result import SPEED_PARAM, TRACK_COORD, TRACK_VARIABLES, SimulationResult
+from railsim.running.result import (
+    SPEED_PARAM,
+    TRACK_COORD,
+    TRACK_VARIABLES,
+    SimulationResult,
+    track_under_car_body,
+)
 
 #: Rows formatted and written at a time (bounds the memory of a long run's text).
 CHUNK_ROWS = 2000
@@ -133,12 +139,11 @@ def _track_columns(result: SimulationResult) -> list[Column]:
     track = result.track
     if track is None or SPEED_PARAM not in result.params:
         return []
-    s = track.start + float(result.params[SPEED_PARAM]) * np.asarray(result.t, dtype=float)
-    grid = track.s0 + track.ds * np.arange(track.n_points)
-    out = [Column(TRACK_COORD, "m", "track distance of the car body's centre, start + V t", "track", s)]
+    series = track_under_car_body(track, result.t, float(result.params[SPEED_PARAM]))
+    distance = series[TRACK_COORD]
+    out = [Column(TRACK_COORD, "m", "track distance of the car body's centre, start + V t", "track", distance)]
     for name, (unit, desc) in TRACK_VARIABLES.items():
-        values = np.interp(s, grid, np.asarray(track.channels[name], dtype=float))
-        out.append(Column(name, unit, f"{desc}, under the car body's centre", "track", values))
+        out.append(Column(name, unit, f"{desc}, under the car body's centre", "track", series[name]))
     return out
 
 

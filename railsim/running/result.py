@@ -30,12 +30,23 @@ one line.  Files written before (the states as a coordinate ``state``, the
 parameters as attributes ``param_<name>``) still load.
 :mod:`railsim.running.export` writes the time series as CSV.
 
-A run on track irregularities stores its track table (DESIGN §4): the
-coordinate ``track_distance`` [m] and the variables ``alignment`` [m],
-``level`` [m] and ``cross_level`` [rad] over it (attribute
-``kind = "track"``, model axes: :mod:`railsim.model.track_input`), so that
-the output channels of a loaded run can be computed again
-(:meth:`SimulationResult.compute_outputs`).
+A run on a stored track keeps the root of the file on the one dimension
+``time``, so that ``to_dataframe()`` is one row per time step for every run:
+
+- the track under the car body's centre as time series named by channel
+  (DESIGN §4): ``track_distance`` [m], ``alignment`` [m], ``level`` [m],
+  ``cross_level`` [rad], ``curvature`` [1/m] and ``cant`` [rad]
+  (``kind = "track"``, model axes: :mod:`railsim.model.track_input`);
+- the track table itself, exactly, as the 0-d variable ``track_table`` whose
+  attributes hold its grid (``grid_start_m``, ``spacing_m``) and each channel
+  (``table_<channel>``, an array attribute, with ``units_<channel>``), so
+  that the output channels of a loaded run can be computed again
+  (:meth:`SimulationResult.compute_outputs`);
+- located events likewise as the 0-d variable ``events`` (``event_t``,
+  ``event_index``, ``event_x`` flattened row by row).
+
+Files written before (the table over a dimension ``track_distance``, the
+events over ``event`` and ``state``) still load.
 
 :func:`railsim.running.simulate.simulate` makes these; the name is also importable
 from :mod:`railsim.simulate`.
@@ -71,6 +82,11 @@ REQUIRED_ATTRS = ("status", "message", "method", "wall_s", "model_hash")
 
 #: The coordinate of a stored track table: the track distance of its grid points [m].
 TRACK_COORD = "track_distance"
+#: The 0-d variable whose attributes hold the track table (grid and channels), and the prefix of a channel's.
+TRACK_TABLE_VAR = "track_table"
+TABLE_ATTR_PREFIX = "table_"
+#: The 0-d variable whose attributes hold the located events.
+EVENTS_VAR = "events"
 #: What each stored track channel is (its variable's ``units`` and ``long_name``; model axes x forward, y right,
 #: z down, see :mod:`railsim.model.track_input`).
 TRACK_VARIABLES = {
@@ -477,16 +493,12 @@ class SimulationResult:
               contact and track in one line), ``aero``, ``contact``,
               ``track``, versions.
 
-            Tables over other dimensions, only when the run has them: the
-            track table (``track``) as the coordinate ``track_distance`` [m]
-            (with the grid's first point ``grid_start_m`` and spacing
-            ``spacing_m`` as attributes, so that the grid is read back
-            exactly) and the variables ``alignment``, ``level``,
-            ``cross_level``, ``curvature``, ``cant`` over it
-            (``kind = "track"``); located events as ``event_t`` [s],
-            ``event_index`` and ``event_x`` over ``event`` (and ``state``).
-            Select the time series of such a file with
-            :func:`railsim.running.export.time_series` (or ``railsim export``).
+            No other dimension: on a stored track the track under the car
+            body's centre as time series ``track_distance``, ``alignment``,
+            ``level``, ``cross_level``, ``curvature``, ``cant``
+            (``kind = "track"``) and the table itself in the attributes of
+            the 0-d variable ``track_table``; located events in those of the
+            0-d variable ``events`` (module docstring).
 
         Raises
         ------
@@ -526,18 +538,14 @@ class SimulationResult:
                 _refuse_clash(data, name, "an output")
                 data[name] = (("time",), self.y[:, j].astype(dtype), attrs)
         if self.track is not None:
-            clash = [c for c in TABLE_CHANNELS if c in data]
+            clash = [c for c in (*TABLE_CHANNELS, TRACK_COORD, TRACK_TABLE_VAR) if c in data]
             if clash:
                 raise InputError(f"the result has a state or output named {clash[0]!r}, the name of a track channel")
-            coords[TRACK_COORD], track_data = _track_variables(self.track)
-            data.update(track_data)
+            speed = self.params.get(SPEED_PARAM)
+            data.update(_track_variables(self.track, self.t, None if speed is None else float(speed), dtype))
         if self.event_t.size:
-            coords["event"] = ("event", np.arange(self.event_t.size))
-            data["event_t"] = (("event",), self.event_t, {"units": "s", "long_name": "time of the located event"})
-            data["event_x"] = (("event", "state"), self.event_x, {"long_name": "states at the event (state_names)"})
-            if self.event_index.size == self.event_t.size:
-                ev_attrs = {"long_name": "index into the events of the run"}
-                data["event_index"] = (("event",), self.event_index.astype(np.int32), ev_attrs)
+            _refuse_clash(data, EVENTS_VAR, "the events")
+            data[EVENTS_VAR] = _events_variable(self.event_t, self.event_x, self.event_index)
         for row in self.parameter_table():
             _refuse_clash({**data, **coords}, row["name"], "a parameter")
             attrs = {"units": row["unit"], "long_name": row["description"], "source": row["source"]}
@@ -720,12 +728,9 @@ class SimulationResult:
         if len(set(names)) != len(names):
             raise ValueError("a state is listed twice")
         x = np.column_stack([ds[n].values.astype(float) for n in names])
-        has_events = "event_t" in ds
-        event_x = ds["event_x"].values.astype(float) if has_events else np.zeros((0, len(names)))
-        event_t = ds["event_t"].values.astype(float) if has_events else np.zeros(0)
+        event_t, event_x, event_index = _stored_events(ds, len(names))
         if event_x.shape != (event_t.size, len(names)):
             raise ValueError(f"event_x has shape {event_x.shape}, not ({event_t.size}, {len(names)})")
-        event_index = ds["event_index"].values.astype(np.int64) if "event_index" in ds else np.zeros(0, dtype=np.int64)
         return cls(
             t=ds["time"].values.astype(float),
             x=x,
@@ -912,24 +917,106 @@ def _stored_roles(ds, names: list[str], attrs: dict) -> StateRoles | None:
     return StateRoles.declared(info, json.loads(str(attrs["bodies"])))
 
 
-def _track_variables(track: TrackTable) -> tuple[tuple, dict]:
-    """The coordinate ``track_distance`` and the variables of the track channels of ``track`` (float64)."""
-    s = track.s0 + track.ds * np.arange(track.n_points)
-    grid = {"units": "m", "long_name": "track distance of the track table's grid points"}
-    coord = (TRACK_COORD, s, {**grid, "grid_start_m": float(track.s0), "spacing_m": float(track.ds)})
-    data = {
-        name: (
-            (TRACK_COORD,),
-            np.asarray(track.channels[name], dtype=float),
-            {"units": unit, "long_name": desc, "kind": "track"},
-        )
-        for name, (unit, desc) in TRACK_VARIABLES.items()
+def track_under_car_body(track: TrackTable, t: np.ndarray, speed: float) -> dict[str, np.ndarray]:
+    """The track under the car body's centre at the times ``t`` [s] at ``speed`` [m/s]: ``track_distance``
+    (start + V t) [m] and each channel of :data:`TRACK_VARIABLES`, linear between the table's grid points."""
+    s = track.start + float(speed) * np.asarray(t, dtype=float)
+    grid = track.s0 + track.ds * np.arange(track.n_points)
+    out = {TRACK_COORD: s}
+    for name in TRACK_VARIABLES:
+        out[name] = np.interp(s, grid, np.asarray(track.channels[name], dtype=float))
+    return out
+
+
+def _track_variables(track: TrackTable, t: np.ndarray, speed: float | None, dtype) -> dict:
+    """The time series of the track under the car body (when the speed is known) and the 0-d ``track_table``
+    holding the table exactly (float64 array attributes)."""
+    table_attrs = {
+        "kind": "track table",
+        "long_name": "the track table the run read: channel c is the attribute table_<c> over the grid"
+        " grid_start_m + k spacing_m (k = 0 .. n_points - 1)",
+        "grid_start_m": float(track.s0),
+        "spacing_m": float(track.ds),
+        "n_points": int(track.n_points),
+        "channels": " ".join(TRACK_VARIABLES),
     }
-    return coord, data
+    for name, (unit, _desc) in TRACK_VARIABLES.items():
+        table_attrs[TABLE_ATTR_PREFIX + name] = np.asarray(track.channels[name], dtype=np.float64)
+        table_attrs["units_" + name] = unit
+    data: dict = {TRACK_TABLE_VAR: ((), np.int32(track.n_points), table_attrs)}
+    if speed is not None:
+        series = track_under_car_body(track, t, speed)
+        where = "under the car body's centre"
+        data[TRACK_COORD] = (
+            ("time",),
+            series[TRACK_COORD],
+            {"units": "m", "long_name": "track distance of the car body's centre, start + V t", "kind": "track"},
+        )
+        for name, (unit, desc) in TRACK_VARIABLES.items():
+            attrs = {"units": unit, "long_name": f"{desc}, {where}", "kind": "track"}
+            data[name] = (("time",), series[name].astype(dtype), attrs)
+    return data
+
+
+def _events_variable(event_t: np.ndarray, event_x: np.ndarray, event_index: np.ndarray) -> tuple:
+    """The 0-d ``events`` variable: the located events' times, indices and states as array attributes."""
+    attrs = {
+        "kind": "events",
+        "long_name": "the located events: event_t [s], event_index (into the run's events) and event_x, the"
+        " states at each event row by row (state_names order)",
+        "n_events": int(event_t.size),
+        "event_t": np.asarray(event_t, dtype=np.float64),
+        "event_x": np.asarray(event_x, dtype=np.float64).ravel(),
+    }
+    if event_index.size == event_t.size:
+        attrs["event_index"] = np.asarray(event_index, dtype=np.int32)
+    return ((), np.int32(event_t.size), attrs)
+
+
+def _stored_events(ds, n_states: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(event_t, event_x, event_index) a file stores: the ``events`` variable, or the layout before it."""
+    if EVENTS_VAR in ds.variables and ds[EVENTS_VAR].attrs.get("kind") == "events":
+        a = ds[EVENTS_VAR].attrs
+        n = int(a["n_events"])
+        event_t = np.atleast_1d(np.asarray(a["event_t"], dtype=float))
+        event_x = np.atleast_1d(np.asarray(a["event_x"], dtype=float))
+        if event_t.size != n or event_x.size != n * n_states:
+            raise ValueError(f"events: {event_t.size} times and {event_x.size} state values for {n} events")
+        index = np.atleast_1d(np.asarray(a.get("event_index", np.zeros(0)), dtype=np.int64))
+        return event_t, event_x.reshape(n, n_states), index
+    if "event_t" not in ds:
+        return np.zeros(0), np.zeros((0, n_states)), np.zeros(0, dtype=np.int64)
+    event_t = ds["event_t"].values.astype(float)
+    event_x = ds["event_x"].values.astype(float)
+    index = ds["event_index"].values.astype(np.int64) if "event_index" in ds else np.zeros(0, dtype=np.int64)
+    return event_t, event_x, index
 
 
 def _stored_track(ds, attrs: dict) -> TrackTable | None:
     """The track table a file stores (see :meth:`SimulationResult.to_xarray`), None for a file without one."""
+    description = str(attrs.get("track", "track table of the result file"))
+    start = float(attrs.get("track_start_m", 0.0))
+    if TRACK_TABLE_VAR in ds.variables:
+        a = ds[TRACK_TABLE_VAR].attrs
+        if a.get("kind") != "track table":
+            raise ValueError(f"{TRACK_TABLE_VAR} is not a track table")
+        missing = [c for c in IRREGULARITY_CHANNELS if TABLE_ATTR_PREFIX + c not in a]
+        if missing or "grid_start_m" not in a or "spacing_m" not in a:
+            raise ValueError(f"a track table without {', '.join(missing) or 'its grid'}")
+        channels = {
+            c: np.atleast_1d(np.asarray(a[TABLE_ATTR_PREFIX + c], dtype=float))
+            for c in TABLE_CHANNELS
+            if TABLE_ATTR_PREFIX + c in a
+        }
+        if any(v.size != int(a.get("n_points", v.size)) for v in channels.values()):
+            raise ValueError("the track table's channels do not have its n_points values")
+        try:
+            return TrackTable(
+                float(a["grid_start_m"]), float(a["spacing_m"]), channels, start=start, description=description
+            )
+        except InputError as exc:
+            raise ValueError(str(exc)) from None
+    # the layout before: the table over a dimension track_distance
     stored = [c for c in TABLE_CHANNELS if c in ds.data_vars and ds[c].attrs.get("kind") == "track"]
     if not stored:
         return None
@@ -949,9 +1036,8 @@ def _stored_track(ds, attrs: dict) -> TrackTable | None:
     if not np.allclose(values, s0 + ds_m * np.arange(values.size), rtol=0.0, atol=1e-9 * max(abs(ds_m), 1.0)):
         raise ValueError(f"{TRACK_COORD} is not the uniform grid of its grid_start_m and spacing_m")
     channels = {c: np.asarray(ds[c].values, dtype=float) for c in stored}
-    description = str(attrs.get("track", "track table of the result file"))
     try:
-        return TrackTable(s0, ds_m, channels, start=float(attrs.get("track_start_m", 0.0)), description=description)
+        return TrackTable(s0, ds_m, channels, start=start, description=description)
     except InputError as exc:
         raise ValueError(str(exc)) from None
 
