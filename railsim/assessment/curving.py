@@ -34,6 +34,7 @@ from railsim.assessment.safety import prudhomme_limit, yq_limit
 from railsim.errors import InputError
 from railsim.model.output_channels import channels, wheel_channels
 from railsim.model.state_roles import state_roles
+from railsim.track.design import cant_angle
 
 #: Contact angle above which a wheel is on its flange [rad] (the flange root of the usual profiles is at
 #: 30-40 degrees; the tread is below 5).
@@ -42,14 +43,9 @@ FLANGE_ANGLE = math.radians(30.0)
 CURVATURE_STEPS = 8
 
 
-def half_gauge(model) -> float:
-    """a_0 [m]: half the distance of the rail contact points (0.75 m for a model without it)."""
-    return float(model.params["a_0"]) if "a_0" in model.params else 0.75
-
-
 def cant_deficiency_speed(model, radius: float, cant: float, deficiency: float) -> float:
     """The speed [m/s] at which a curve of ``radius`` [m] and ``cant`` [m] has the cant ``deficiency`` [m]."""
-    value = abs(radius) * float(model.params["g"]) * (cant + deficiency) / (2 * half_gauge(model))
+    value = abs(radius) * float(model.params["g"]) * (cant + deficiency) / (2 * model.half_gauge)
     if value <= 0:
         raise InputError(f"a cant deficiency of {deficiency * 1e3:g} mm at cant {cant * 1e3:g} mm is no speed")
     return math.sqrt(value)
@@ -57,7 +53,7 @@ def cant_deficiency_speed(model, radius: float, cant: float, deficiency: float) 
 
 def cant_deficiency(model, radius: float, cant: float, speed: float) -> float:
     """The cant deficiency I [m] of ``speed`` [m/s] in a curve of ``radius`` [m] and ``cant`` [m]."""
-    return 2 * half_gauge(model) * speed**2 / (abs(radius) * float(model.params["g"])) - cant
+    return 2 * model.half_gauge * speed**2 / (abs(radius) * float(model.params["g"])) - cant
 
 
 def deficiency_radius(model, speed: float, cant: float, deficiency: float) -> float:
@@ -65,19 +61,19 @@ def deficiency_radius(model, speed: float, cant: float, deficiency: float) -> fl
     R = 2 a_0 V^2 / (g (h + I)) (the inverse of :func:`cant_deficiency_speed`)."""
     if cant + deficiency <= 0:
         raise InputError(f"cant {cant * 1e3:g} mm and deficiency {deficiency * 1e3:g} mm: no curve")
-    return 2 * half_gauge(model) * speed**2 / (float(model.params["g"]) * (cant + deficiency))
+    return 2 * model.half_gauge * speed**2 / (float(model.params["g"]) * (cant + deficiency))
 
 
 def in_plane_acceleration(model, radius: float, cant: float, speed: float) -> float:
     """The cant-deficiency acceleration in the plane of the rails a_q = V^2/R cos(phi) - g sin(phi) [m/s^2], with
     the model's signs (kappa = 1/R, the cant's roll angle phi of R's sign; the bodies feel -m a_q along y)."""
-    phi = math.copysign(math.asin(cant / (2 * half_gauge(model))), radius)
+    phi = float(cant_angle(math.copysign(cant, radius), model.half_gauge))
     return speed**2 / radius * math.cos(phi) - float(model.params["g"]) * math.sin(phi)
 
 
 def balance_speed(model, radius: float, cant: float) -> float:
     """The speed [m/s] at which the in-plane acceleration vanishes: V^2 = g R tan(phi), sin(phi) = h / 2 a_0."""
-    phi = math.asin(cant / (2 * half_gauge(model)))
+    phi = float(cant_angle(cant, model.half_gauge))
     return math.sqrt(float(model.params["g"]) * abs(radius) * math.tan(phi))
 
 
@@ -183,7 +179,7 @@ def steady_curve_of(model) -> tuple[float, float] | None:
     kappa, phi = float(track.channels["curvature"][0]), float(track.channels["cant"][0])
     if kappa == 0:
         raise InputError(f"track {track.description}: a cant without a curve")
-    return 1.0 / kappa, abs(2 * half_gauge(model) * math.sin(phi))
+    return 1.0 / kappa, abs(2 * model.half_gauge * math.sin(phi))
 
 
 def steady_curve_equilibrium(model, *, tol: float = 1e-9) -> np.ndarray:
@@ -232,7 +228,7 @@ def _state(vehicle, radius: float, cant: float, speed: float, x: np.ndarray) -> 
     sums = {i["body"]: i["name"] for _, i in channels(vehicle, "track-shifting force")}
     wheelsets = []
     for w in roles.bodies("wheelset"):
-        contact = vehicle.contact_tables.get(w, vehicle.contact_table)
+        contact = vehicle.contact_tables.get(w)
         y_w = float(x[names.index(f"y_{w}")])
         q = {s: float(out[vehicle.output_names[loads[(w, s)]]]) for s in ("L", "R")}
         y = {s: float(out[vehicle.output_names[forces[(w, s)]]]) for s in ("L", "R")}

@@ -17,7 +17,7 @@ profiles are given.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -54,6 +54,7 @@ class ContactTable:
     channels: dict[str, np.ndarray]
     description: str
     normal_load: float
+    _coefficients: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.y = np.asarray(self.y, dtype=float)
@@ -100,10 +101,15 @@ class ContactTable:
         """Per-interval cubic coefficients, shape (n - 1, n_channels, 4).
 
         In interval k with s = (y - y_k)/dy the value is
-        c0 + s c1 + s^2 c2 + s^3 c3 (see ``modelgen/runtime/rt.h``).
+        c0 + s c1 + s^2 c2 + s^3 c3 (see ``modelgen/runtime/rt.h``).  Computed on the first call and
+        kept (read-only): a table's channels are not changed after it is made.
         """
-        channels = self.runtime_channels()
-        return local_cubic_coefficients(self.y, [channels[c] for c in CONTACT_CHANNELS])
+        if self._coefficients is None:  # once per table: every vehicle value made with it installs it again
+            channels = self.runtime_channels()
+            coefficients = local_cubic_coefficients(self.y, [channels[c] for c in CONTACT_CHANNELS])
+            coefficients.setflags(write=False)
+            self._coefficients = coefficients
+        return self._coefficients
 
 
 def local_cubic_coefficients(x: np.ndarray, channels: list[np.ndarray], h: float | None = None) -> np.ndarray:

@@ -67,9 +67,6 @@ class VehicleModel(CompiledODE):
         super().__init__(library, defaults)
         self.parameter_info = {p["name"]: p for p in self.metadata["parameters"]}
         self._install_pwl()
-        self.contact_table: ContactTable | None = None
-        self.contact_tables: dict[str, ContactTable] = {}
-        self.contact_description: str | None = None
         self._contact: ContactTable | ContactSet | None = None
         self.track: TrackTable = TrackTable.ideal()
         self._install_track(self.track)
@@ -78,47 +75,66 @@ class VehicleModel(CompiledODE):
         self.aero = "steady" if self.has_aero else "none"
 
     # -- runtime inputs: each a new model value -------------------------------
-    def _install_contact(self, contact: ContactTable | ContactSet) -> None:
-        """Install the contact tables into this model's compiled object; N_0 follows the (first) table.
+    def _contact_by_table(self, contact: ContactTable | ContactSet) -> dict[str, ContactTable]:
+        """The table each of the spec's contact tables (by name) is filled with.
 
         A :class:`ContactTable` serves every wheelset; a :class:`ContactSet` gives each its own, which
         needs a spec with a contact table per wheelset (``table = "contact{i}"``).
         """
         wheelsets = list(self.metadata.get("wheelsets", []))
         names = list(self.metadata.get("contact_tables") or [])
+        slots = [t["name"] for t in self.metadata["tables"] if t["kind"] == "contact"]
+        if len(names) != len(wheelsets):  # a library from before per-wheelset tables: one shared table
+            names = slots[:1] * len(wheelsets)
         if isinstance(contact, ContactSet):
             missing = [w for w in wheelsets if w not in contact.tables]
             if missing:
                 raise InputError(f"contact {contact.description}: no contact for wheelset(s) {', '.join(missing)}")
-            by_wheelset = {w: contact.tables[w] for w in wheelsets}
-            description = contact.description
-        else:
-            by_wheelset = dict.fromkeys(wheelsets, contact)
-            description = contact.description
-        slots = {t["name"]: t["slot"] for t in self.metadata["tables"] if t["kind"] == "contact"}
-        if len(names) != len(wheelsets):  # a library from before per-wheelset tables: one shared table
-            names = [next(iter(slots))] * len(wheelsets) if slots else []
         per_table: dict[str, ContactTable] = {}
         for w, name in zip(wheelsets, names, strict=True):
-            table = by_wheelset[w]
+            table = contact.tables[w] if isinstance(contact, ContactSet) else contact
             if per_table.setdefault(name, table) is not table:
                 sharing = [v for v, n in zip(wheelsets, names, strict=True) if n == name]
                 raise InputError(
-                    f"contact {description}: wheelsets {', '.join(sharing)} share the spec's contact table {name!r};"
-                    " to give them different contacts, declare a [[table]] of kind 'contact' per wheelset"
+                    f"contact {contact.description}: wheelsets {', '.join(sharing)} share the spec's contact table"
+                    f" {name!r}; to give them different contacts, declare a [[table]] of kind 'contact' per wheelset"
                     " (table = \"contact{i}\")"
                 )
-        coefficients: dict[int, np.ndarray] = {}
-        for name, table in per_table.items():
-            coef = coefficients.setdefault(id(table), table.cubic_coefficients())
-            self.core.set_cubic_table(slots[name], float(table.y[0]), table.dy, coef)
-        first = by_wheelset[wheelsets[0]] if wheelsets else contact
-        if "N_0" in self.params:
-            self._set_vector(self._overridden(self.p, {"N_0": first.normal_load}))
-        self.contact_table = first
-        self.contact_tables = by_wheelset
-        self.contact_description = description
+        return per_table
+
+    def _install_contact(self, contact: ContactTable | ContactSet) -> None:
+        """Install the contact tables into this model's compiled object (:meth:`_contact_by_table`); N_0
+        follows the first wheelset's table."""
+        slots = {t["name"]: t["slot"] for t in self.metadata["tables"] if t["kind"] == "contact"}
+        for name, table in self._contact_by_table(contact).items():  # coefficients memoised on the table
+            self.core.set_cubic_table(slots[name], float(table.y[0]), table.dy, table.cubic_coefficients())
         self._contact = contact
+        if "N_0" in self.params:
+            self._set_vector(self._overridden(self.p, {"N_0": self.contact_table.normal_load}))
+
+    @property
+    def half_gauge(self) -> float:
+        """a_0 [m]: half the distance of the rail contact points (0.75 m for a vehicle without it)."""
+        return float(self.params["a_0"]) if "a_0" in self.params else 0.75
+
+    @property
+    def contact_tables(self) -> dict[str, ContactTable]:
+        """The table of each wheelset (wheelset body name -> table); empty before a contact is installed."""
+        c = self._contact
+        if c is None:
+            return {}
+        return {w: c.tables[w] if isinstance(c, ContactSet) else c for w in self.metadata.get("wheelsets", [])}
+
+    @property
+    def contact_table(self) -> ContactTable | None:
+        """The wheel–rail contact table in use (the first wheelset's, when they differ)."""
+        c = self._contact
+        return next(iter(self.contact_tables.values()), None) if isinstance(c, ContactSet) else c
+
+    @property
+    def contact_description(self) -> str | None:
+        """What the wheels run on (a pair, a table, or a contact set's summary)."""
+        return None if self._contact is None else self._contact.description
 
     def with_contact(self, contact: ContactTable | ContactSet) -> VehicleModel:
         """A new vehicle with another contact table, or a table per wheelset (a new compiled object with its
@@ -212,7 +228,7 @@ class VehicleModel(CompiledODE):
         The analyses that need an autonomous system (equilibrium, eigenvalues,
         continuation) use :meth:`on_ideal_track`.
         """
-        b = float(self.params["a_0"]) if "a_0" in self.params else 0.75
+        b = self.half_gauge
         if track is not None and not isinstance(track, TrackTable):
             if start is None:
                 rear = min(self.wheelset_positions().values(), default=0.0)
@@ -243,10 +259,8 @@ class VehicleModel(CompiledODE):
         """
         tables = {}
         for t in self.metadata["tables"]:
-            if t["kind"] == "contact" and self.contact_table is not None:
-                names = list(self.metadata.get("contact_tables") or [])
-                users = [w for w, n in zip(self.metadata["wheelsets"], names, strict=False) if n == t["name"]]
-                c = self.contact_tables[users[0]] if users else self.contact_table
+            if t["kind"] == "contact" and self._contact is not None:
+                c = self._contact_by_table(self._contact).get(t["name"], self.contact_table)
                 tables[t["slot"]] = (float(c.y[0]), c.dy, c.cubic_coefficients())
             elif t["kind"] == "track":
                 k = self.track
@@ -518,7 +532,7 @@ def resolve_contact(
     if isinstance(contact, ContactTable | ContactSet):
         return contact
     p = model.params
-    from railsim.contact.pair import DEFAULT_PAIR, profile_pair
+    from railsim.contact.pair import DEFAULT_PAIR
 
     if contact is None:
         wheel, rail = DEFAULT_PAIR
@@ -535,23 +549,26 @@ def resolve_contact(
             from railsim.contact.table_file import read_contact_table
 
             return read_contact_table(
-                parsed.table,
-                nominal_radius=p["r_0"],
-                half_gauge=p["a_0"],
-                normal_load=p["N_0"],
-                young_modulus=p["E_mod"],
-                poisson=p["nu"],
+                parsed.table, nominal_radius=p["r_0"], half_gauge=p["a_0"], **_contact_constants(model)
             ).table()
         if parsed.analytic:
-            return conical_table(
-                parsed.conicity,
-                r0=p["r_0"],
-                a0=p["a_0"],
-                normal_load=p["N_0"],
-                young_modulus=p["E_mod"],
-                poisson=p["nu"],
-            )
+            return conical_table(parsed.conicity, r0=p["r_0"], a0=p["a_0"], **_contact_constants(model))
         wheel, rail = parsed.wheel, parsed.rail
+    return _pair_table(wheel, rail, model, track)
+
+
+def _contact_constants(model: CompiledODE) -> dict[str, float]:
+    """The model's reference load and elastic constants as the contact functions take them."""
+    p = model.params
+    return {"normal_load": p["N_0"], "young_modulus": p["E_mod"], "poisson": p["nu"]}
+
+
+def _pair_table(wheel: str, rail: str, model: CompiledODE, track: Track | None, **left) -> ContactTable:
+    """The runtime table of a profile pair on ``track`` (default :class:`Track`) with the model's r_0 and
+    constants; ``left``: :func:`railsim.contact.pair.profile_pair`'s ``left_wheel``, ``left_rail``,
+    ``left_radius``."""
+    from railsim.contact.pair import profile_pair
+
     t = Track() if track is None else track
     return profile_pair(
         wheel,
@@ -559,10 +576,9 @@ def resolve_contact(
         inclination=t.inclination,
         gauge=t.gauge,
         flange_back_spacing=t.flange_back_spacing,
-        nominal_radius=p["r_0"],
-        normal_load=p["N_0"],
-        young_modulus=p["E_mod"],
-        poisson=p["nu"],
+        nominal_radius=model.params["r_0"],
+        **_contact_constants(model),
+        **left,
     ).table
 
 
@@ -577,23 +593,7 @@ def _wheelset_table(c: WheelsetContact, model: CompiledODE, track: Track | None)
         if isinstance(table, ContactSet):
             raise InputError(f"contact {c.contact}: a contact set cannot name another contact set")
         return table
-    from railsim.contact.pair import profile_pair
-
-    p = model.params
-    t = Track() if track is None else track
-    r0 = p["r_0"]
+    r0 = model.params["r_0"]
     left_radius = r0 + ((c.radius_left or r0) - (c.radius_right or r0))
-    return profile_pair(
-        c.wheel_right,
-        c.rail_right,
-        inclination=t.inclination,
-        gauge=t.gauge,
-        flange_back_spacing=t.flange_back_spacing,
-        nominal_radius=r0,
-        normal_load=p["N_0"],
-        young_modulus=p["E_mod"],
-        poisson=p["nu"],
-        left_wheel=c.wheel_left,
-        left_rail=c.rail_left,
-        left_radius=left_radius,
-    ).table
+    left = {"left_wheel": c.wheel_left, "left_rail": c.rail_left, "left_radius": left_radius}
+    return _pair_table(c.wheel_right, c.rail_right, model, track, **left)
