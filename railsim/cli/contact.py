@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from railsim.cli.common import (
     check_lengths,
     parse_param_overrides,
     print_json,
 )
 from railsim.cli.output_paths import PLOT_SUFFIXES, check_output_file
+from railsim.contact.defaults import HALF_GAUGE, POISSON, YOUNG_MODULUS
 from railsim.errors import (
     UsageError,
 )
@@ -56,8 +55,8 @@ def cmd_contact(args) -> int:
         flange_back_spacing=args.flange_back_mm / 1e3,
         nominal_radius=args.radius_mm / 1e3,
         normal_load=args.load_kn * 1e3,
-        young_modulus=overrides.get("E_mod", 2.1e11),
-        poisson=overrides.get("nu", 0.3),
+        young_modulus=overrides.get("E_mod", YOUNG_MODULUS),
+        poisson=overrides.get("nu", POISSON),
         half_range=args.y_max_mm / 1e3,
         points=args.points,
         left_wheel=args.wheel_left,
@@ -66,16 +65,18 @@ def cmd_contact(args) -> int:
     )
     g = pair.geometry
     if args.plot is not None:
-        from railsim.contact.geometry import Track
-        from railsim.contact.pair import applied_inclination
-        from railsim.contact.profile_io import load_profile
+        from railsim.contact.pair import pair_profiles
         from railsim.contact.sections import wheelset_sections
         from railsim.plots.contact import plot_contact_overview
 
-        wheel, rail = load_profile(args.wheel, "wheel"), load_profile(args.rail, "rail")
-        wheel = replace(wheel, nominal_radius=args.radius_mm / 1e3)
-        applied = applied_inclination(rail, parse_inclination(args.rail_inclination), args.rail)[0]
-        track = Track(gauge=args.gauge_mm / 1e3, inclination=applied, flange_back_spacing=args.flange_back_mm / 1e3)
+        wheel, rail, track, _own, _note = pair_profiles(
+            args.wheel,
+            args.rail,
+            inclination=parse_inclination(args.rail_inclination),
+            gauge=args.gauge_mm / 1e3,
+            flange_back_spacing=args.flange_back_mm / 1e3,
+            nominal_radius=args.radius_mm / 1e3,
+        )
         reach = min(float(g.y[-1]), 0.009)
         shifts = [k * 1e-3 for k in range(0, 10, 3) if k * 1e-3 <= reach + 1e-12]
         plot_contact_overview(g, pair.conicity, args.plot, wheelset_sections(wheel, rail, shifts, track=track))
@@ -140,10 +141,10 @@ def _tabulated_contact(args, path: str) -> int:
     c = read_contact_table(
         path,
         nominal_radius=overrides.get("r_0", args.radius_mm / 1e3),
-        half_gauge=overrides.get("a_0", 0.7465),
+        half_gauge=overrides.get("a_0", HALF_GAUGE),
         normal_load=overrides.get("N_0", args.load_kn * 1e3),
-        young_modulus=overrides.get("E_mod", 2.1e11),
-        poisson=overrides.get("nu", 0.3),
+        young_modulus=overrides.get("E_mod", YOUNG_MODULUS),
+        poisson=overrides.get("nu", POISSON),
     )
     conicity = c.conicity()
     if args.plot is not None:
@@ -201,8 +202,7 @@ def _contact_set(args, path: str) -> int:
     """``railsim contact --contact wheels.toml``: what each wheelset runs on and its equivalent conicity."""
     import numpy as np
 
-    from railsim.contact.conicity import conicity_curve
-    from railsim.contact.pair import CONICITY_AMPLITUDES
+    from railsim.contact.conicity import conicity_by_amplitude
     from railsim.model.vehicle import load_vehicle
 
     if args.plot is not None:
@@ -212,18 +212,14 @@ def _contact_set(args, path: str) -> int:
     r0, a0 = model.params["r_0"], model.params["a_0"]
     rows = []
     for table in {id(t): t for t in model.contact_tables.values()}.values():
-        wheelsets = [w for w, t in model.contact_tables.items() if t is table]
         dr = table.channels["r_R"] - table.channels["r_L"]
-        reach = 0.95 * min(-float(table.y[0]), float(table.y[-1]))
-        amps = [a for a in CONICITY_AMPLITUDES if a < reach]
-        values = conicity_curve(table.y, dr, np.array(amps), r0, a0)
-        k0 = int(np.argmin(np.abs(table.y)))
+        conicity = conicity_by_amplitude(table.y, dr, r0, a0)
         rows.append(
             {
-                "wheelsets": wheelsets,
+                "wheelsets": [w for w, t in model.contact_tables.items() if t is table],
                 "pair": table.description,
-                "delta_r_at_centre": float(dr[k0]),
-                "equivalent_conicity": {f"{1e3 * a:g}": float(v) for a, v in zip(amps, values, strict=True)},
+                "delta_r_at_centre": float(dr[int(np.argmin(np.abs(table.y)))]),
+                "equivalent_conicity": {f"{1e3 * a:g}": v for a, v in conicity.items()},
             }
         )
     if args.json:

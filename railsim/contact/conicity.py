@@ -475,3 +475,23 @@ def linearised_conicity(y: ArrayLike, delta_r: ArrayLike, step: float | None = N
         if h > min(-yy[0], yy[-1]):
             raise InputError(f"step {h:.6g} m reaches beyond the y table [{yy[0]:.6g}, {yy[-1]:.6g}] m")
     return float(table.pp(h) - table.pp(-h)) / (4.0 * h)
+
+
+#: Amplitudes of a reported equivalent-conicity curve [m] (1 to 8 mm).
+CONICITY_AMPLITUDES = tuple(k * 1e-3 for k in range(1, 9))
+
+
+def conicity_by_amplitude(
+    y: ArrayLike, delta_r: ArrayLike, r0: float, e: float, amplitudes=CONICITY_AMPLITUDES
+) -> dict[float, float]:
+    """Equivalent conicity [-] by amplitude [m], for the ``amplitudes`` whose orbit fits the table.
+
+    An amplitude counts when it is below 0.95 of the table's shorter half range (the orbit, about the
+    rolling line, must stay on the table); see :func:`conicity_curve` for ``y``, ``delta_r``, ``r0``, ``e``
+    and the errors.
+    """
+    y = np.asarray(y, dtype=float)
+    reach = 0.95 * min(-float(y[0]), float(y[-1]))
+    fitting = [float(a) for a in amplitudes if a < reach]
+    curve = conicity_curve(y, delta_r, np.array(fitting), r0, e)
+    return dict(zip(fitting, map(float, curve), strict=True))

@@ -33,6 +33,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from railsim.contact.names import anchored, anchored_path
 from railsim.contact.tables import ContactTable
 from railsim.errors import InputError
 
@@ -83,10 +84,6 @@ class ContactSet:
     tables: Mapping[str, ContactTable]
     description: str
 
-    def first(self) -> ContactTable:
-        """The first wheelset's table."""
-        return next(iter(self.tables.values()))
-
 
 def _where(path: Path, block: str, key: str | None = None) -> str:
     return f"{path}: {block}" + (f", field '{key}'" if key else "")
@@ -101,25 +98,6 @@ def _string(path: Path, block: str, data: dict, key: str) -> str | None:
     return value.strip()
 
 
-def _profile(path: Path, name: str | None) -> str | None:
-    """A profile name, or a file path made absolute against the TOML's folder."""
-    if name is None:
-        return None
-    low = name.lower()
-    if low in ("s1002", "60e1", "uic60") or low.startswith(("conical:", "flanged-cone:")):
-        return name
-    p = Path(name).expanduser()
-    return str(p if p.is_absolute() else (path.parent / p))
-
-
-def _contact_name(path: Path, name: str | None) -> str | None:
-    if name is None:
-        return None
-    if name.lower().startswith("table:"):
-        return "table:" + (_profile(path, name[6:].strip()) or "")
-    return name
-
-
 def _radius(path: Path, block: str, data: dict, key: str) -> float | None:
     if key not in data:
         return None
@@ -132,24 +110,22 @@ def _radius(path: Path, block: str, data: dict, key: str) -> float | None:
 
 
 def _block(path: Path, block: str, data: dict, base: WheelsetContact | None) -> WheelsetContact:
-    allowed = WHEELSET_KEYS if base is not None else (*WHEELSET_KEYS, "wheelset")
     for key in data:
-        if key not in allowed:
-            raise InputError(f"{_where(path, block)}: unknown field {key!r} (expected {', '.join(allowed)})")
+        if key not in WHEELSET_KEYS:
+            raise InputError(f"{_where(path, block)}: unknown field {key!r} (expected {', '.join(WHEELSET_KEYS)})")
     values = {k: _string(path, block, data, k) for k in (*SIDE_KEYS, "contact")}
     if values["contact"] is not None and any(values[k] is not None for k in SIDE_KEYS):
         raise InputError(f"{_where(path, block)}: give either 'contact' or the profiles (wheel, rail), not both")
     for kind in ("wheel", "rail"):
         if values[kind] is not None and (values[f"{kind}_left"] or values[f"{kind}_right"]):
             raise InputError(f"{_where(path, block, kind)}: give '{kind}' or '{kind}_left'/'{kind}_right', not both")
-    start = base or WheelsetContact()
     if values["contact"] is not None:
-        return WheelsetContact(contact=_contact_name(path, values["contact"]))
-    inherit = start if start.contact is None else WheelsetContact()
+        return WheelsetContact(contact=anchored(values["contact"], path.parent))
+    inherit = base if base is not None and base.contact is None else WheelsetContact()
 
     def side(kind: str, s: str) -> str:
         given = values[f"{kind}_{s}"] or values[kind]
-        return _profile(path, given) if given is not None else getattr(inherit, f"{kind}_{s}")
+        return anchored_path(given, path.parent) if given is not None else getattr(inherit, f"{kind}_{s}")
 
     return WheelsetContact(
         None,

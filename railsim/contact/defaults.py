@@ -14,3 +14,5 @@ POISSON = 0.3
 NOMINAL_RADIUS = 0.43
 #: Reference normal load of the contact tables [N]: the static wheel load (M_c + 2 M_f + 4 M_w) g / 8.
 NORMAL_LOAD = 66150.0
+#: Half the lateral distance of the contact points of the centred wheelset [m] (paper, Table 5: a_0).
+HALF_GAUGE = 0.7465

@@ -229,8 +229,7 @@ class _Side:
     ) -> None:
         self.s = s  # fine wheel grid
         self.height = height
-        self.wheel_slope, self.wheel_curv = wheel_slope, wheel_curv
-        self.rail_input = (rail_Y, rail_Z)
+        self.wheel_slope, self.wheel_curv = wheel_slope, wheel_curv  # the wheel's smoothed derivatives
         self.r0 = r0
         self.tape = tape
         self.mirror = mirror
@@ -275,28 +274,13 @@ class _Side:
         return gmin, dZ - slope * dY, frac, g_coarse
 
 
-def _side_of(
-    wheel, rail, track: Track, mirror: float, wheel_step: float, coarse: int, n_y: int, pair: str, like=None
-) -> _Side:
-    """One wheel on its rail (``mirror`` +1 right, -1 left), both profiles in the right-hand convention.
+def _sampled(wheel, rail, track: Track, wheel_step: float, coarse: int, n_y: int, pair: str) -> tuple:
+    """A wheel and its rail as one side's contact search needs them, in the right-hand convention.
 
-    ``like``: the other side's :class:`_Side` of the same profiles, whose sampled arrays are reused.
+    Returns the arguments of :class:`_Side` but its ``mirror``, ``rail_step`` and ``coarse``, grouped as
+    ``(s, height, r0, tape, rail_Y, rail_Z)`` and ``(wheel_slope, wheel_curv)``; both wheels of a pair
+    of the same profiles share them.
     """
-    if like is not None:
-        return _Side(
-            like.s,
-            like.height,
-            like.r0,
-            like.tape,
-            like.rail_input[0],
-            like.rail_input[1],
-            mirror,
-            wheel_step,
-            coarse,
-            pair,
-            like.wheel_slope,
-            like.wheel_curv,
-        )
     ru, rh = cant(rail, track.inclination)
     rail_Y, rail_Z = _rail_track(np.asarray(ru), np.asarray(rh), track, pair, rail.name)
     # wheel points that can touch: from the flange back to the field side
@@ -313,9 +297,7 @@ def _side_of(
     height = np.asarray(wheel.height_at(s), dtype=float)
     slope, curv = smooth_derivatives(s, height, DERIVATIVE_WINDOW, f"contact geometry {pair}: the wheel")
     tape = 0.5 * track.flange_back_spacing + wheel.flange_back
-    return _Side(
-        s, height, float(wheel.nominal_radius), tape, rail_Y, rail_Z, mirror, wheel_step, coarse, pair, slope, curv
-    )
+    return (s, height, float(wheel.nominal_radius), tape, rail_Y, rail_Z), (slope, curv)
 
 
 def _solve_roll(
@@ -441,11 +423,12 @@ def contact_geometry(
         raise ContactGeometryError(
             f"contact geometry {pair}: wheel_step must be > 0 m and coarse >= 1, got {wheel_step!r} and {coarse!r}"
         )
-    left_wheel = wheel if left_wheel is None else left_wheel
-    left_rail = rail if left_rail is None else left_rail
-    right = _side_of(wheel, rail, track, +1.0, wheel_step, coarse, y.size, pair)
-    left = right if (left_wheel is wheel and left_rail is rail) else None
-    left = _side_of(left_wheel, left_rail, track, -1.0, wheel_step, coarse, y.size, pair, like=left)
+    right_data = _sampled(wheel, rail, track, wheel_step, coarse, y.size, pair)
+    left_data = right_data
+    if left_wheel is not None or left_rail is not None:
+        left_data = _sampled(left_wheel or wheel, left_rail or rail, track, wheel_step, coarse, y.size, pair)
+    right = _Side(*right_data[0], +1.0, wheel_step, coarse, pair, *right_data[1])
+    left = _Side(*left_data[0], -1.0, wheel_step, coarse, pair, *left_data[1])
     r0 = right.r0
     # roll: root of gap_L(phi) - gap_R(phi); decreasing in phi (phi > 0 lifts the right wheel)
     phi = np.zeros_like(y)

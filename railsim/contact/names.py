@@ -32,7 +32,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from railsim.contact.profile_io import PROFILE_SUFFIXES, split_options
+from railsim.contact.profile_io import PROFILE_SUFFIXES, RAIL_NAMES, split_options
 from railsim.errors import InputError
 
 #: The rail a wheel named alone runs on.
@@ -43,7 +43,7 @@ PAIR_SEPARATORS = ("::", ",")
 WHEEL_PREFIXES = ("s1002", "conical:", "flanged-cone:")
 #: The analytic cone's prefix.
 CONICAL = "conical:"
-#: The prefix of tabulated contact functions (railsim.contact.table_file.TABLE_PREFIX).
+#: The prefix of tabulated contact functions (:mod:`railsim.contact.table_file`).
 TABLE = "table:"
 
 
@@ -128,20 +128,37 @@ def _is_wheel(text: str) -> bool:
         return False
 
 
+def is_builtin_profile(name: str) -> bool:
+    """Whether ``name`` is a built-in wheel or rail profile (``S1002``, ``conical:…``, ``60E1`` …), not a file."""
+    low = name.strip().lower()
+    return low == WHEEL_PREFIXES[0] or low.startswith(WHEEL_PREFIXES[1:]) or low in {n.lower() for n in RAIL_NAMES}
+
+
+def anchored_path(path: str, base: Path) -> str:
+    """A profile or table file named relative to a file in the folder ``base``, as a path from there.
+
+    Built-in profile names and absolute paths stay as they are; options in brackets (``w.txt[mirror]``)
+    are kept.
+    """
+    text = path.strip()
+    file, sep, options = text.partition("[")
+    candidate = Path(file.strip()).expanduser()
+    if is_builtin_profile(text) or candidate.is_absolute():
+        return text
+    return str((base / candidate).resolve()) + sep + options
+
+
 def anchored(name: str, base: Path) -> str:
-    """``name`` with its relative file paths made absolute against the folder ``base`` where they exist there.
+    """A contact name with its relative file paths made absolute against the folder ``base`` where they exist.
 
     A study file names its contact relative to itself: ``table:functions.csv``, ``wheels.toml`` or a profile
-    pair of files (rewritten as ``WHEEL::RAIL``).  Names and paths not found under ``base`` are left as
-    they are (they are looked up where the command runs, and refused there if missing).
+    pair of files (rewritten as ``WHEEL::RAIL``).  Names, and paths not found under ``base``, stay as they
+    are (they are looked up where the command runs, and refused there if missing).
     """
 
     def here(path: str) -> str:
-        file, sep, options = path.strip().partition("[")
-        candidate = Path(file.strip()).expanduser()
-        if candidate.is_absolute() or not (base / candidate).is_file():
-            return path.strip()
-        return str((base / candidate).resolve()) + (sep + options if sep else "")
+        found = anchored_path(path, base)
+        return found if Path(found.partition("[")[0]).is_file() else path.strip()
 
     text = name.strip()
     if text.lower().startswith(TABLE):

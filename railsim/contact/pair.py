@@ -18,11 +18,12 @@ import warnings
 from dataclasses import astuple, dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from railsim.contact import table_cache
-from railsim.contact.conicity import conicity_curve
+from railsim.contact.conicity import conicity_by_amplitude
 from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.geometry import (
     MAX_DISPLACEMENT,
@@ -39,8 +40,6 @@ from railsim.errors import InputError
 
 #: The paper's LMA/CHN60 profiles are not public; this pair stands in for them.
 DEFAULT_PAIR = ("S1002", "60E1")
-#: Amplitudes of the reported equivalent-conicity curve [m].
-CONICITY_AMPLITUDES = tuple(k * 1e-3 for k in range(1, 9))
 #: Lateral range and size of the runtime table.
 TABLE_HALF_RANGE = 0.015
 TABLE_POINTS = 3001
@@ -255,14 +254,15 @@ def profile_pair(
         float(half_range),
         int(points),
     )
-    sides = None
     radius = float(nominal_radius if left_radius is None else left_radius)
-    if (left_wheel or wheel) != wheel or (left_rail or rail) != rail or radius != nominal_radius:
-        if not (math.isfinite(radius) and 0.2 < radius < 0.7):
+    left = LeftSide(left_wheel or wheel, left_rail or rail, radius)
+    if left == (wheel, rail, nominal_radius):
+        left, left_stamps = None, None
+    else:
+        if not (math.isfinite(left.radius) and 0.2 < left.radius < 0.7):
             raise ContactGeometryError(f"profile pair {wheel}/{rail}: the left wheel's radius must lie in (0.2, 0.7) m")
-        lw, lr = left_wheel or wheel, left_rail or rail
-        sides = (lw, lr, radius, _file_stamp(lw), _file_stamp(lr))
-    result = _pair(wheel, rail, _file_stamp(wheel), _file_stamp(rail), settings, sides)
+        left_stamps = (_file_stamp(left.wheel), _file_stamp(left.rail))
+    result = _pair(wheel, rail, _file_stamp(wheel), _file_stamp(rail), settings, left, left_stamps)
     for note in result.notes:
         warnings.warn(note, ContactNotice, stacklevel=2)
     return result
@@ -304,6 +304,14 @@ class PairSettings:
     points: int
 
 
+class LeftSide(NamedTuple):
+    """The left wheel and rail of a pair whose sides differ (names or files), and the left wheel's radius [m]."""
+
+    wheel: str
+    rail: str
+    radius: float
+
+
 @lru_cache(maxsize=16)
 def _pair(
     wheel: str,
@@ -311,52 +319,82 @@ def _pair(
     wheel_stamp: tuple[int, int, str] | None,
     rail_stamp: tuple[int, int, str] | None,
     settings: PairSettings,
-    left: tuple | None = None,
+    left: LeftSide | None = None,
+    left_stamps: tuple | None = None,
 ) -> PairResult:
     """:func:`profile_pair` with every argument given, so that equal pairs share one memo entry.
 
     ``wheel_stamp`` and ``rail_stamp`` (:func:`_file_stamp`) are only part of the memo key.  Behind
     the memo is the disk cache (:mod:`railsim.contact.table_cache`), keyed by the files' content.
     """
-    digests = (wheel_stamp and wheel_stamp[2], rail_stamp and rail_stamp[2])
-    sides = () if left is None else (*left[:3], left[3] and left[3][2], left[4] and left[4][2])
-    key = table_cache.cache_key((wheel, rail, *digests, *astuple(settings), *sides))
+    stamps = (wheel_stamp, rail_stamp, *(left_stamps or ()))
+    digests = tuple(stamp and stamp[2] for stamp in stamps)
+    key = table_cache.cache_key((wheel, rail, *digests[:2], *astuple(settings), *(left or ()), *digests[2:]))
     result = table_cache.load(key)
     if not isinstance(result, PairResult):
-        result = _compute_pair(wheel, rail, settings, None if left is None else left[:3])
+        result = _compute_pair(wheel, rail, settings, left)
         table_cache.store(key, result)
     return result
 
 
-def _compute_pair(wheel: str, rail: str, settings: PairSettings, left: tuple | None = None) -> PairResult:
+def pair_profiles(
+    wheel: str,
+    rail: str,
+    *,
+    inclination: float,
+    gauge: float,
+    flange_back_spacing: float,
+    nominal_radius: float,
+) -> tuple:
+    """The profiles of a named pair as the contact geometry takes them, and the track they sit on.
+
+    Returns
+    -------
+    (wheel, rail, track, own, note)
+        The wheel with ``nominal_radius``, the rail, the :class:`Track` with the inclination actually
+        applied (:func:`applied_inclination`: a rail already inclined is not canted again), the rail's own
+        inclination and the notice about it ("" when none).
+    """
+    w = _with_radius(load_profile(wheel, "wheel"), nominal_radius)
+    r = load_profile(rail, "rail")
+    applied, own, note = applied_inclination(r, inclination, rail)
+    track = Track(gauge=gauge, inclination=applied, flange_back_spacing=flange_back_spacing)
+    return w, r, track, own, note
+
+
+def _compute_pair(wheel: str, rail: str, settings: PairSettings, left: LeftSide | None = None) -> PairResult:
     """Solve the contact geometry of a pair and build its runtime table and conicity curve.
 
-    ``left``: the left (wheel, rail, radius) when they differ from the right ones.
+    ``left``: the left wheel, rail and radius when they differ from the right ones.
     """
     inclination, gauge, flange_back_spacing = settings.inclination, settings.gauge, settings.flange_back_spacing
     nominal_radius, normal_load = settings.nominal_radius, settings.normal_load
     young_modulus, poisson, half_range = settings.young_modulus, settings.poisson, settings.half_range
     y = np.linspace(-half_range, half_range, settings.points)
-    w = load_profile(wheel, "wheel")
-    r = load_profile(rail, "rail")
-    w = _with_radius(w, nominal_radius)
-    applied, own, note = applied_inclination(r, inclination, rail)
+    w, r, track, own, note = pair_profiles(
+        wheel,
+        rail,
+        inclination=inclination,
+        gauge=gauge,
+        flange_back_spacing=flange_back_spacing,
+        nominal_radius=nominal_radius,
+    )
     lw = lr = None
+    wheel_name, rail_name = wheel, rail
     if left is not None:
-        lw = _with_radius(load_profile(left[0], "wheel") if left[0] != wheel else w, left[2])
-        lr = load_profile(left[1], "rail") if left[1] != rail else r
-        if lr is not r and applied_inclination(lr, inclination, left[1])[0] != applied:
+        lw = _with_radius(load_profile(left.wheel, "wheel") if left.wheel != wheel else w, left.radius)
+        lr = load_profile(left.rail, "rail") if left.rail != rail else r
+        if lr is not r and applied_inclination(lr, inclination, left.rail)[0] != track.inclination:
             raise ContactGeometryError(
-                f"rails {rail} and {left[1]}: one is inclined in its own coordinates and the other is not; give both"
-                " uncanted (or both canted) so that one rail inclination applies to both"
+                f"rails {rail} and {left.rail}: one is inclined in its own coordinates and the other is not; give"
+                " both uncanted (or both canted) so that one rail inclination applies to both"
             )
-        wheel_name = wheel if left[0] == wheel else f"{wheel}|{left[0]}"
-        if left[2] != nominal_radius:
-            wheel_name += f" (left r {1e3 * left[2]:.2f} mm)"
-        rail_name = rail if left[1] == rail else f"{rail}|{left[1]}"
-    else:
-        wheel_name, rail_name = wheel, rail
-    track = Track(gauge=gauge, inclination=applied, flange_back_spacing=flange_back_spacing)
+        if left.wheel != wheel:
+            wheel_name = f"{wheel}|{left.wheel}"
+        if left.radius != nominal_radius:
+            wheel_name += f" (left r {1e3 * left.radius:.2f} mm)"
+        if left.rail != rail:
+            rail_name = f"{rail}|{left.rail}"
     if own:
         description = f"{wheel_name}/{rail_name} {_ratio(own)} (the rail file's own)"
     else:
@@ -381,16 +419,14 @@ def _compute_pair(wheel: str, rail: str, settings: PairSettings, left: tuple | N
         table = geometry_table(geom, poisson, centre_radius=nominal_radius)
     except ValueError as exc:
         raise ContactGeometryError(f"contact geometry {description}: the runtime table: {exc}") from None
-    e = geom.contact_spacing
-    amplitudes = [a for a in CONICITY_AMPLITUDES if a < 0.95 * half_range]  # the orbit must fit the table
     try:
-        curve = conicity_curve(y, geom.delta_r, np.array(amplitudes), nominal_radius, e)
+        conicity = conicity_by_amplitude(y, geom.delta_r, nominal_radius, geom.contact_spacing)
     except ValueError as exc:
         raise ContactGeometryError(
             f"contact geometry {description}: no equivalent conicity: {exc}; the rolling-radius difference of this"
             " pair does not restore the wheelset: check that the profiles are a smooth wheel and rail"
         ) from None
-    return PairResult(geom, table, dict(zip(amplitudes, map(float, curve), strict=True)), own, (note,) if note else ())
+    return PairResult(geom, table, conicity, own, (note,) if note else ())
 
 
 def _with_radius(wheel, radius: float):

@@ -78,16 +78,16 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from railsim.contact.defaults import NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
+from railsim.contact.conicity import CONICITY_AMPLITUDES, conicity_by_amplitude
+from railsim.contact.defaults import HALF_GAUGE, NOMINAL_RADIUS, NORMAL_LOAD, POISSON, YOUNG_MODULUS
 from railsim.contact.hertz import hertz_semi_axes_array
 from railsim.contact.kalker import kalker_coefficients
+from railsim.contact.names import TABLE
 from railsim.contact.pair import ContactNotice
 from railsim.contact.tables import ContactTable
 from railsim.errors import InputError
 from railsim.text_files import read_text_lines
 
-#: The prefix of a tabulated contact in a contact name (``table:FILE``).
-TABLE_PREFIX = "table:"
 #: Largest table file [bytes] and most rows.
 MAX_FILE_BYTES = 64 * 1024**2
 MAX_ROWS = 100_001
@@ -211,22 +211,17 @@ class TabulatedContact:
     radius_shift: float = 0.0
     notes: list[str] = field(default_factory=list)
     nominal_radius: float = NOMINAL_RADIUS
-    half_gauge: float = 0.7465
+    half_gauge: float = HALF_GAUGE
 
     def conicity(self, amplitudes=None) -> dict[float, float]:
         """Equivalent conicity (EN 15302, Klingel integration) by amplitude [m] -> [-].
 
-        Amplitudes (default :data:`railsim.contact.pair.CONICITY_AMPLITUDES`) whose orbit leaves the
-        table are left out; the contact spacing is the file's, else the model's 2 a_0.
+        Amplitudes (default :data:`railsim.contact.conicity.CONICITY_AMPLITUDES`) whose orbit leaves the
+        table are left out (:func:`~railsim.contact.conicity.conicity_by_amplitude`); the contact spacing
+        is the file's, else the model's 2 a_0.
         """
-        from railsim.contact.conicity import conicity_curve
-        from railsim.contact.pair import CONICITY_AMPLITUDES
-
-        reach = 0.95 * min(-float(self.y[0]), float(self.y[-1]))
-        amps = [a for a in (CONICITY_AMPLITUDES if amplitudes is None else amplitudes) if a < reach]
         e = self.half_spacing or self.half_gauge
-        curve = conicity_curve(self.y, self.delta_r, np.array(amps), self.nominal_radius, e)
-        return dict(zip(amps, map(float, curve), strict=True))
+        return conicity_by_amplitude(self.y, self.delta_r, self.nominal_radius, e, amplitudes or CONICITY_AMPLITUDES)
 
     @property
     def delta_r(self) -> np.ndarray:
@@ -372,27 +367,27 @@ def _is_number(token: str) -> bool:
     return True
 
 
+#: Column names that are case-sensitive: the semi-axes a, b and the Hertz curvature sums A, B.
+_CASED = ("a", "b", "A", "B")
+#: What a column may be called, for the messages.
+_KNOWN = "y, r_L, r_R (or dr), delta_L, delta_R, phi_w, z_w, a_L, b_L, a_R, b_R (or A_*, B_*), N_*, C11_*…C33_*, yc_*"
+
+
 def _canonical(where: str, name: str) -> tuple[str, str]:
-    """(quantity, side) of a column name: ``r_L`` → (``r``, ``L``), ``delta`` → (``delta``, ``""``)."""
-    low = name.lower()
-    for q in sorted(_DIMENSIONS, key=len, reverse=True):
-        ql = q.lower()
-        if q in ("A", "B", "a", "b"):
-            continue
-        if low == ql:
-            return q, ""
-        if q in _SIDED and low in (f"{ql}_l", f"{ql}_r"):
-            return q, low[-1].upper()
-    for q in ("a", "b"):  # a, b are the semi-axes; A, B the curvature sums (case matters only here)
-        for form in (q, q.upper()):
-            if name == form:
-                return form, ""
-            if name in (f"{form}_L", f"{form}_R", f"{form}_l", f"{form}_r"):
-                return form, name[-1].upper()
-    known = (
-        "y, r_L, r_R (or dr), delta_L, delta_R, phi_w, z_w, a_L, b_L, a_R, b_R (or A_*, B_*), N_*, C11_*…C33_*, yc_*"
-    )
-    raise ContactTableError(f"{where}: column {name!r} is not a contact function: expected {known}")
+    """(quantity, side) of a column name: ``r_L`` → (``r``, ``L``), ``delta`` → (``delta``, ``""``).
+
+    Names are case-insensitive but for :data:`_CASED`; a side ``_L``/``_R`` only on :data:`_SIDED` quantities.
+    """
+    base, side = name, ""
+    if name[-2:].lower() in ("_l", "_r"):
+        base, side = name[:-2], name[-1].upper()
+    if base in _CASED:
+        quantity = base
+    else:
+        quantity = next((q for q in _DIMENSIONS if q not in _CASED and q.lower() == base.lower()), None)
+    if quantity is None or (side and quantity not in _SIDED):
+        raise ContactTableError(f"{where}: column {name!r} is not a contact function: expected {_KNOWN}")
+    return quantity, side
 
 
 def _unit_factor(where: str, column: str, quantity: str, unit: str | None) -> float:
@@ -414,13 +409,12 @@ def _unit_factor(where: str, column: str, quantity: str, unit: str | None) -> fl
     return units[key]
 
 
-def _csv_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np.ndarray], dict[str, str], int]:
-    """The columns of a named-column table by (quantity, side), the directives of its comments, the header line."""
+def _csv_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np.ndarray], dict[str, str]]:
+    """The columns of a named-column table by (quantity, side) and the directives of its comments."""
     directives: dict[str, str] = {}
     header: list[str] | None = None
     header_line = 0
     rows: list[list[float]] = []
-    row_lines: list[int] = []
     for lineno, raw in enumerate(lines, start=1):
         data, comment = _strip_comment(raw)
         if comment:
@@ -436,7 +430,6 @@ def _csv_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np
                 header = [t for t in _SPLIT.split(data) if t]
             continue
         rows.append(_numbers(where, lineno, data, len(header)))
-        row_lines.append(lineno)
         if len(rows) > MAX_ROWS:
             raise ContactTableError(f"{where}: more than {MAX_ROWS} rows: thin the table out")
     if header is None or not rows:
@@ -459,7 +452,7 @@ def _csv_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np
             k = int(np.argmax(~np.isfinite(scaled)))
             raise ContactTableError(f"{where}: column {name!r}, row {k + 1}: {values[k, j]:g} {unit} is out of range")
         columns[(quantity, side)] = scaled
-    return columns, directives, header_line
+    return columns, directives
 
 
 def _dytsi_columns(where: str, lines: list[str]) -> tuple[dict[tuple[str, str], np.ndarray], dict[str, str]]:
@@ -583,10 +576,9 @@ def _contact(
 
     derived: list[str] = []
     if not one_wheel:
-        for q in ("delta",):
-            for s in "LR":
-                if get(q, s) is None:
-                    raise ContactTableError(f"{where}: no column '{q}_{s}' (contact angle of the {s} wheel)")
+        for s in "LR":
+            if get("delta", s) is None:
+                raise ContactTableError(f"{where}: no column 'delta_{s}' (contact angle of the {s} wheel)")
     elif get("delta", "R") is None:
         raise ContactTableError(f"{where}: no column 'delta' (the contact angle) or 'delta_L' and 'delta_R'")
     radius_given = get("r", "R") is not None
@@ -620,16 +612,13 @@ def _contact(
         )
     symmetric = one_wheel
     if not one_wheel:
-        symmetric = (
-            bool(
-                np.max(np.abs(left["r"] - right["r"][::-1])) < SYMMETRY_RADIUS
-                and np.max(np.abs(left["delta"] - right["delta"][::-1])) < SYMMETRY_ANGLE
-            )
-            if np.allclose(grid, -grid[::-1], atol=1e-12)
-            else False
+        mirror_grid = np.allclose(grid, -grid[::-1], atol=1e-12)
+        symmetric = mirror_grid and bool(
+            np.max(np.abs(left["r"] - right["r"][::-1])) < SYMMETRY_RADIUS
+            and np.max(np.abs(left["delta"] - right["delta"][::-1])) < SYMMETRY_ANGLE
         )
         if not symmetric and "asymmetric" not in directives:
-            if np.allclose(grid, -grid[::-1], atol=1e-12):
+            if mirror_grid:
                 k = int(np.argmax(np.abs(left["r"] - right["r"][::-1])))
                 gap = 1e3 * (left["r"][k] - right["r"][::-1][k])
                 what = f"r_L({1e3 * grid[k]:.3f} mm) - r_R({-1e3 * grid[k]:.3f} mm) = {gap:.4f} mm"
@@ -643,31 +632,27 @@ def _contact(
     # semi-axes: given, or from the curvature sums; then at the reference load
     file_load = _declared_load(where, directives)
     for s, out in (("L", left), ("R", right)):
-        if "a" not in out or "b" not in out:
-            if "A" not in out or "B" not in out:
-                side = "" if one_wheel else f"_{s}"
-                raise ContactTableError(
-                    f"{where}: no contact ellipse: give the semi-axes 'a{side}' and 'b{side}', or the Hertz curvature"
-                    f" sums 'A{side}' and 'B{side}'"
-                )
-            load = out["N"] if "N" in out else np.full_like(grid, file_load or normal_load)
+        side = "" if one_wheel else f"_{s}"
+        if "a" in out and "b" in out:  # given at the file's load (per row, or declared): scaled to N_0 as N^(1/3)
+            load = out.get("N", None if file_load is None else np.full_like(grid, file_load))
+            if load is not None:
+                scale = np.cbrt(normal_load / load)
+                out["a"], out["b"] = out["a"] * scale, out["b"] * scale
+        elif "A" in out and "B" in out:  # Hertz at N_0 directly (its semi-axes grow as N^(1/3) at fixed A, B)
             try:
-                out["a"], out["b"] = hertz_semi_axes_array(load, out["A"], out["B"], young_modulus, poisson)
+                out["a"], out["b"] = hertz_semi_axes_array(normal_load, out["A"], out["B"], young_modulus, poisson)
             except ValueError as exc:
-                side = "" if one_wheel else f"_{s}"
                 raise ContactTableError(f"{where}: columns 'A{side}', 'B{side}': no Hertz ellipse ({exc})") from None
             if "semi-axes from A, B (Hertz)" not in derived:
                 derived.append("semi-axes from A, B (Hertz)")
-        load = out.get("N")
-        if load is None and file_load is not None:
-            load = np.full_like(grid, file_load)
-        if load is not None:
-            scale = np.cbrt(normal_load / load)
-            out["a"], out["b"] = out["a"] * scale, out["b"] * scale
+        else:
+            raise ContactTableError(
+                f"{where}: no contact ellipse: give the semi-axes 'a{side}' and 'b{side}', or the Hertz curvature"
+                f" sums 'A{side}' and 'B{side}'"
+            )
         try:
             computed = kalker_coefficients(out["a"] / out["b"], poisson)
         except ValueError as exc:
-            side = "" if one_wheel else f"_{s}"
             raise ContactTableError(f"{where}: columns 'a{side}', 'b{side}': no Kalker coefficients ({exc})") from None
         missing = [c for c in ("C11", "C22", "C23", "C33") if c not in out]
         for c, v in zip(("C11", "C22", "C23", "C33"), computed, strict=True):
@@ -675,8 +660,9 @@ def _contact(
         if missing and f"{', '.join(missing)} (Kalker)" not in derived:
             derived.append(f"{', '.join(missing)} (Kalker)")
 
-    roll = columns.get(("phi_w", ""))
-    height = columns.get(("z_w", ""))
+    roll, height = (columns.get((q, "")) for q in ("phi_w", "z_w"))
+    if height is not None:
+        height = _on_grid(y, height, grid, own, mirror=False)
     if roll is not None:
         roll = _on_grid(y, roll, grid, own, mirror=False)
         roll = roll - roll[k0] if symmetric else roll
@@ -695,13 +681,10 @@ def _contact(
         arm_r = right.get("yc", np.full_like(grid, half_gauge))
         arm_l = left.get("yc", np.full_like(grid, half_gauge))
         roll_d, height_d = roll_and_height(grid, left["delta"], right["delta"], left["r"], right["r"], arm_l, arm_r)
-        if roll is None:
-            roll = roll_d
-        derived.append("roll and height (rigid contact)" if height is None and roll is roll_d else "height")
-        if height is None:
-            height = height_d
-    else:
-        height = _on_grid(y, height, grid, own, mirror=False)
+        missing = [what for what, given in (("roll", roll), ("height", height)) if given is None]
+        derived.append(f"{' and '.join(missing)} (rigid contact)")
+        roll = roll_d if roll is None else roll
+        height = height_d if height is None else height
     height = height - height[k0]
     name = Path(where).name
     contact = TabulatedContact(
@@ -711,7 +694,7 @@ def _contact(
         roll=roll,
         height=height,
         normal_load=normal_load,
-        description=f"{TABLE_PREFIX}{name}",
+        description=f"{TABLE}{name}",
         source=where,
         layout=layout,
         symmetric=symmetric,
@@ -742,7 +725,7 @@ def read_contact_table(
     path: str | Path,
     *,
     nominal_radius: float = NOMINAL_RADIUS,
-    half_gauge: float = 0.7465,
+    half_gauge: float = HALF_GAUGE,
     normal_load: float = NORMAL_LOAD,
     young_modulus: float = YOUNG_MODULUS,
     poisson: float = POISSON,
@@ -791,7 +774,7 @@ def _read_cached(key, where, nominal_radius, half_gauge, normal_load, young_modu
         columns, directives = _dytsi_columns(where, lines)
         layout = "dytsi"
     else:
-        columns, directives, _ = _csv_columns(where, lines)
+        columns, directives = _csv_columns(where, lines)
         layout = "csv"
     return _contact(
         where,
