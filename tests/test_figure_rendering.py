@@ -22,6 +22,7 @@ import pytest
 
 import railsim
 from railsim.plots import figures
+from railsim.plots.contact import contact_overview_figure
 
 #: A unit in brackets, e.g. ``[mm]``, ``[-]``, ``[m²/(rad/m)]``.
 UNIT = re.compile(r"\[[^\]]+\]")
@@ -411,5 +412,6 @@ def test_other_figures(closing):
     strobes = [np.zeros((5, n)), 1e-3 * np.ones((5, n)), 2e-3 * np.linspace(-1.0, 1.0, 5)[:, None] * np.ones(n)]
     marks = [(530.0 / 3.6, "unsteady 530.0")]
     check_figure(figures.stroboscopic_speeds_figure(speeds, strobes, states=model, marks=marks))
-    check_figure(figures.contact_figure(profile_pair("S1002", "60E1", points=201).geometry))
+    pair = profile_pair("S1002", "60E1", points=201)
+    check_figure(contact_overview_figure(pair.geometry, pair.conicity))
     check_figure(track_figure(railsim.track.synthetic_track("german-low", 300.0, seed=1)))

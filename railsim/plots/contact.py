@@ -35,18 +35,13 @@ class ContactCurves:
     @classmethod
     def of(cls, contact) -> ContactCurves:
         """From a :class:`ContactGeometry` or a :class:`TabulatedContact`."""
-        if hasattr(contact, "left") and isinstance(contact.left, dict):
-            return cls(
-                contact.y,
-                contact.delta_r,
-                contact.left["delta"],
-                contact.right["delta"],
-                contact.roll,
-                contact.description,
-            )
-        return cls(
-            contact.y, contact.delta_r, contact.left.angle, contact.right.angle, contact.roll, contact.description
-        )
+        from railsim.contact.table_file import TabulatedContact
+
+        if isinstance(contact, TabulatedContact):
+            angles = contact.left["delta"], contact.right["delta"]
+        else:
+            angles = contact.left.angle, contact.right.angle
+        return cls(contact.y, contact.delta_r, *angles, contact.roll, contact.description)
 
 
 def plot_contact_overview(contact, conicity: dict[float, float], path: str | Path, sections=None) -> Path:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import os
 import textwrap
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -53,59 +54,24 @@ def _pyplot():
 
 
 def _figure_function(build):
-    """Decorate a ``*_figure`` function: the figures it opened are closed when it fails (pyplot keeps every
-    open figure)."""
+    """Decorate a ``*_figure`` function: the figure it returns is laid out (:func:`_finish`), and the figures
+    it opened are closed when it fails (pyplot keeps every open figure)."""
 
     @functools.wraps(build)
     def wrapper(*args, **kwargs):
         plt = _pyplot()
         before = set(plt.get_fignums())
         try:
-            return build(*args, **kwargs)
+            fig = build(*args, **kwargs)
+            if not getattr(fig, "_railsim_finished", False):
+                _finish(fig)
+            return fig
         except BaseException:
             for number in set(plt.get_fignums()) - before:
                 plt.close(number)
             raise
 
     return wrapper
-
-
-def plot_contact(geometry, path: str | Path) -> Path:
-    """Rolling-radius difference and contact-angle difference versus y, and the contact points.
-
-    Like the paper's Fig. 7: (a) Δr = r_R − r_L and (b) δ_R − δ_L against
-    the wheelset lateral displacement; (c) where the right wheel touches its
-    rail, on the wheel and on the rail, coloured by y.
-    """
-    return _save(contact_figure(geometry), _pyplot(), path)
-
-
-@_figure_function
-def contact_figure(geometry):
-    """The figure of :func:`plot_contact`: laid out, unsaved (its arguments but ``path``)."""
-    plt = _pyplot()
-    g = geometry
-    y_mm = 1e3 * g.y
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-    axes[0].plot(y_mm, 1e3 * g.delta_r, lw=1.2)
-    axes[0].set(xlabel="lateral displacement y [mm]", ylabel="Δr = r_R − r_L [mm]", title="(a) radius difference")
-    axes[1].plot(y_mm, g.right.angle - g.left.angle, lw=1.2)
-    axes[1].set(xlabel="lateral displacement y [mm]", ylabel="δ_R − δ_L [rad]", title="(b) contact-angle difference")
-    for ax in axes[:2]:
-        ax.grid(alpha=0.3)
-        for j in g.jumps()["right"]:
-            ax.axvline(1e3 * j, color="0.7", lw=0.6, ls="--")
-    sc = axes[2].scatter(1e3 * g.right.s, 1e3 * (g.right.radius - g.nominal_radius), c=y_mm, s=4, cmap="viridis")
-    axes[2].set(
-        xlabel="position on the wheel from the tape circle s [mm]",
-        ylabel="r − r0 [mm]",
-        title="(c) contact points on the right wheel",
-    )
-    axes[2].grid(alpha=0.3)
-    fig.colorbar(sc, ax=axes[2], label="y [mm]")
-    fig.suptitle(f"Contact geometry {g.description}")
-    _finish(fig)
-    return fig
 
 
 #: Plot unit and factor from SI of each SI unit.
@@ -254,7 +220,6 @@ def time_histories_figure(result, names=None, window: float | None = None, *, zo
     if n_force:
         _force_rows(result, forces, all_axes[len(names) :], near)
     fig.suptitle(_title(result))
-    _finish(fig)
     return fig
 
 
@@ -367,7 +332,6 @@ def sections_figure(
     for k in range(n, rows * cols):
         axes[k // cols, k % cols].axis("off")
     fig.suptitle(title or f"{pts.shape[0]} points")
-    _finish(fig)
     return fig
 
 
@@ -394,7 +358,6 @@ def spectra_figure(results: dict, name: str = "y_w1", window: float | None = Non
     ax.set(xlabel="frequency [Hz]", ylabel=ylabel, title=f"Spectrum of {name}")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
-    _finish(fig)
     return fig
 
 
@@ -665,6 +628,11 @@ DAMPING_VIEW_TOP = 0.5
 UNSTABLE_LINE_WIDTH = 2.4
 
 
+def _mode_band(max_hz, m: int) -> float | None:
+    """Mode ``m``'s band [Hz] of a ``max_hz`` that is one band for all modes (or None) or one per mode."""
+    return max_hz.get(m) if isinstance(max_hz, Mapping) else max_hz
+
+
 def _band(s: np.ndarray, max_hz: float | None, *, oscillatory: bool = False) -> np.ndarray:
     """Mask of the eigenvalues ``s`` [1/s] at or below ``max_hz`` [Hz] (all for None); with ``oscillatory``
     also above :data:`OSCILLATORY_HZ`."""
@@ -686,18 +654,9 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
     # a mode that becomes unstable is drawn whatever its frequency (the band hides only damped modes)
     unstable = unstable_modes(sweep)
     modes = list(dict.fromkeys([*unstable, *least_damped_modes(sweep, max_modes, max_hz=band)]))[:max_modes]
-    unstable = [m for m in unstable if m in modes]
+    bands = {m: None if m in unstable else band for m in modes}  # each mode's frequency band [Hz]
     colours = distinct_colours(len(modes))
-    # an unstable mode is labelled where it is least damped over the whole sweep, the others within the band
-    named = dict(zip(unstable, mode_labels(sweep, unstable, max_hz=None), strict=True))
-    damped = [m for m in modes if m not in named]
-    named.update(zip(damped, mode_labels(sweep, damped, max_hz=band), strict=True))
-    labels = []
-    for m in modes:
-        label = named[m]
-        while label in labels:  # the two groups were made unique each on its own
-            label += "'"
-        labels.append(label)
+    labels = mode_labels(sweep, modes, max_hz=bands)
     speeds_kmh = kmh(np.asarray(sweep.values, dtype=float))
     fig, axes = plt.subplots(2, 3, figsize=(16, 9.2))
     locus, damping, freq, trans, rot, legend = axes.ravel()
@@ -705,8 +664,7 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
         s = sweep.track(m)
         f = np.abs(s.imag) / (2 * np.pi)
         zeta = -s.real / np.maximum(np.abs(s), 1e-300)
-        mode_band = None if m in unstable else band
-        keep, osc = _band(s, mode_band), _band(s, mode_band, oscillatory=True)
+        keep, osc = _band(s, bands[m]), _band(s, bands[m], oscillatory=True)
         re = _masked(s.real, keep)
         lw = UNSTABLE_LINE_WIDTH if m in unstable else 1.1  # a mode that becomes unstable: a thick line
         locus.plot(re, _masked(f, keep), "-", color=colour, lw=lw, label=label)
@@ -714,12 +672,7 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
         locus.plot(re[-1], f[-1], "o", color=colour, ms=4)
         damping.plot(speeds_kmh, _masked(zeta, osc), "-", color=colour, lw=lw)
         freq.plot(speeds_kmh, _masked(f, osc), "-", color=colour, lw=lw)
-    xlim, ylim = root_locus_limits(sweep, modes, max_hz=band)
-    if unstable:  # the unstable modes in view, whatever their frequency and growth rate
-        top = max(float(np.max(np.abs(sweep.track(m).imag))) for m in unstable) / (2 * np.pi)
-        right = max(float(np.max(sweep.track(m).real)) for m in unstable)
-        ylim = (ylim[0], max(ylim[1], 1.1 * top))
-        xlim = (xlim[0], max(xlim[1], right + 0.1 * (xlim[1] - xlim[0])))
+    xlim, ylim = root_locus_limits(sweep, modes, max_hz=bands)
     locus.axvline(0.0, color="k", lw=0.6)
     locus.set(xlim=xlim, ylim=ylim, xlabel="Re s [1/s]", ylabel="Im s / 2π [Hz]")
     locus.set_title(f"(a) root locus, {speeds_kmh[0]:.0f} (○) to {speeds_kmh[-1]:.0f} km/h (●)", fontsize=10)
@@ -727,7 +680,7 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
     damping.set(
         xlabel="speed [km/h]",
         ylabel="damping ratio −Re s / |s| [-]",
-        ylim=_damping_limits(sweep, modes, max_hz=band, unstable=unstable),
+        ylim=_damping_limits(sweep, modes, max_hz=bands),
     )
     extra = " and the unstable (thick)" if unstable else ""
     damping.set_title(f"(b) damping ratio, modes up to {band:g} Hz{extra}", fontsize=10)
@@ -782,7 +735,6 @@ def stability_figure(sweep, critical=None, max_modes: int = 12, *, smoothed=None
             color="0.25",
         )
     fig.suptitle(f"Linear stability versus speed{short_sweep_note(sweep)}")
-    _finish(fig)
     return fig
 
 
@@ -794,12 +746,6 @@ def short_sweep_note(sweep) -> str:
     if stopped is not None:
         return f" (sweep stopped at {sweep.param} = {float(stopped):g})"
     return " (sweep stopped early)" if getattr(sweep, "note", "") else ""
-
-
-def sweep_note(sweep) -> str:
-    """Title suffix with the sweep's note (e.g. where the equilibrium was lost), empty without one."""
-    note = getattr(sweep, "note", "")
-    return f" ({note})" if note else ""
 
 
 #: Tracked modes whose largest damped frequency stays below this [Hz] are real (non-oscillatory) modes.
@@ -826,10 +772,10 @@ def least_damped_modes(sweep, max_modes: int = 12, *, max_hz: float | None = Non
     return sorted(range(n), key=lambda m: -float(np.max(tracks[m].real)))[:max_modes]
 
 
-def mode_labels(sweep, modes, *, max_hz: float | None = None) -> list[str]:
+def mode_labels(sweep, modes, *, max_hz=None) -> list[str]:
     """Unique legend labels: the dominant DOFs of each mode (:func:`railsim.stability.linear.label_mode`) and its
     frequency [Hz] and the speed [km/h] where it is least damped (among its points at or below ``max_hz`` [Hz]
-    when given and it has any).
+    when given and it has any; one band for all modes, or a mapping mode -> band).
 
     Near-degenerate pairs (e.g. the front and rear bogie versions of one
     mode) get more digits of the frequency until the labels differ, then a
@@ -841,7 +787,7 @@ def mode_labels(sweep, modes, *, max_hz: float | None = None) -> list[str]:
     for m in modes:
         s = sweep.track(m)
         zeta = -s.real / np.maximum(np.abs(s), 1e-300)
-        keep = _band(s, max_hz, oscillatory=True)
+        keep = _band(s, _mode_band(max_hz, m), oscillatory=True)
         i = int(np.argmin(np.where(keep, zeta, np.inf))) if keep.any() else int(np.argmin(zeta))
         text = label_mode(sweep.points[i], int(sweep.tracks[i, m]))
         kind, sep, dofs = text.partition(": ")
@@ -870,7 +816,7 @@ def distinct_colours(n: int) -> list:
 
 
 def root_locus_limits(
-    sweep, modes, core: int = ROOT_LOCUS_CORE, *, max_hz: float | None = None
+    sweep, modes, core: int = ROOT_LOCUS_CORE, *, max_hz=None
 ) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits of the root locus: (Re s [1/s], Im s / 2π [Hz]).
 
@@ -878,13 +824,13 @@ def root_locus_limits(
     of ``modes`` (the least damped), [lo, hi] with hi ≥ 0, widened by its
     width w = hi − lo to [lo − w, hi + w/4]; more damped parts of the other
     modes run off the left edge. The imaginary axis spans 0 to 1.1 times the
-    largest frequency of ``modes``. With ``max_hz`` [Hz] only the points at
-    or below it count.
+    largest frequency of ``modes``. With ``max_hz`` [Hz] (one band, or a
+    mapping mode -> band) only the points at or below it count.
     """
     if not modes:
         return (-1.0, 1.0), (0.0, 1.0)
     tracks = [np.asarray(sweep.track(m)) for m in modes]
-    tracks = [s[_band(s, max_hz)] for s in tracks]
+    tracks = [s[_band(s, _mode_band(max_hz, m))] for m, s in zip(modes, tracks, strict=True)]
     re = np.concatenate([s.real for s in tracks[:core]] + [np.zeros(0)])
     if re.size == 0:
         return (-1.0, 1.0), (0.0, 1.0)
@@ -901,13 +847,13 @@ def unstable_modes(sweep) -> list[int]:
     return sorted((m for m in range(n) if peaks[m] >= 0.0), key=lambda m: -peaks[m])
 
 
-def _damping_limits(sweep, modes, *, max_hz: float | None = None, unstable=()) -> tuple[float, float]:
-    """Damping ratios of ``modes`` (their oscillatory points at or below ``max_hz`` [Hz], all points of the
-    ``unstable`` ones) with a margin, up to :data:`DAMPING_VIEW_TOP`, 0 always in view."""
+def _damping_limits(sweep, modes, *, max_hz=None) -> tuple[float, float]:
+    """Damping ratios of ``modes`` (their oscillatory points at or below ``max_hz`` [Hz]: one band, or a mapping
+    mode -> band) with a margin, up to :data:`DAMPING_VIEW_TOP`, 0 always in view."""
     z = [np.zeros(0)]
     for m in modes:
         s = np.asarray(sweep.track(m))
-        keep = _band(s, None if m in unstable else max_hz, oscillatory=True)
+        keep = _band(s, _mode_band(max_hz, m), oscillatory=True)
         z.append((-s.real / np.maximum(np.abs(s), 1e-300))[keep])
     zeta = np.concatenate(z)
     if zeta.size == 0:
@@ -1134,7 +1080,6 @@ def bifurcation_figure(
             frameon=False,
         )
     fig.suptitle(title or "Hunting amplitudes versus speed")
-    _finish(fig)
     return fig
 
 
@@ -1215,7 +1160,6 @@ def combination_spectrum_figure(
     if reference is not None:
         ax.legend(fontsize=8, loc="center left")
     _after_layout(fig, functools.partial(_label_peaks, ax, marks))
-    _finish(fig)
     return fig
 
 
@@ -1449,7 +1393,6 @@ def vibration_forms_figure(
         ax.legend(fontsize=7, loc="lower left")
         _after_layout(fig, functools.partial(place_arrow_labels, ax, tips))
     fig.suptitle(title or "Vibration forms (vector diagrams)")
-    _finish(fig)
     return fig
 
 
@@ -1502,7 +1445,6 @@ def normalised_forms_figure(forms: dict, *, title: str = ""):
         h2, l2 = twin.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, fontsize=6, loc="upper right")
     fig.suptitle(title or "Normalised vibration forms")
-    _finish(fig)
     return fig
 
 
@@ -1597,7 +1539,6 @@ def body_sections_figure(
     fig.suptitle(
         title or f"Stroboscopic map every {period:g} s ({ts.size} points from t = {t_start:g} s){short_note(ts.size)}"
     )
-    _finish(fig)
     return fig
 
 
@@ -1646,7 +1587,6 @@ def lyapunov_convergence_figure(lengths, estimates, *, title: str = "", referenc
     ax.set_title(title or "Lyapunov exponents from the time series versus its length")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
-    _finish(fig)
     return fig
 
 
@@ -1703,5 +1643,4 @@ def stroboscopic_speeds_figure(speeds, strobes, *, states, marks=(), title: str 
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title or "Stroboscopic samples versus speed")
-    _finish(fig)
     return fig

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from railsim.errors import InputError
-from railsim.plots.figures import _figure_function, _finish, _pyplot, _save
+from railsim.plots.figures import _figure_function, _pyplot, _save
 from railsim.track.record import TrackIrregularity
 from railsim.track.spectra import CHANNELS, TrackSpectrum, spectrum_by_name
 
@@ -129,5 +129,4 @@ def track_figure(
     if stride > 1:
         head += f" (every {stride}th sample drawn)"
     fig.suptitle(head)
-    _finish(fig)
     return fig
