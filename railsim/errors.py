@@ -53,11 +53,21 @@ class ResultFileError(InputError):
     not a railsim result (exit status 3); the message names the file."""
 
 
-def unknown_parameter(name: str, known) -> str:
-    """``unknown parameter 'K_sx1x' (did you mean K_sx1?; see `railsim info`)``: the message for a misspelled
-    parameter, with the nearest known names (up to 3, by :func:`difflib.get_close_matches`)."""
+def nearest_names(name: str, known, n: int = 3) -> list[str]:
+    """The known names nearest to a misspelled ``name`` (up to ``n``, by :func:`difflib.get_close_matches`)."""
     import difflib
 
-    near = difflib.get_close_matches(name, list(known), n=3, cutoff=0.6)
-    hint = f"did you mean {' or '.join(near)}?; " if near else ""
-    return f"unknown parameter {name!r} ({hint}see `railsim info`)"
+    return difflib.get_close_matches(name, list(known), n=n, cutoff=0.6)
+
+
+def did_you_mean(name: str, known, n: int = 3) -> str:
+    """``"did you mean K_sx1 or K_sx?"`` for a misspelled ``name`` (:func:`nearest_names`), "" when none is near."""
+    near = nearest_names(name, known, n)
+    return f"did you mean {' or '.join(near)}?" if near else ""
+
+
+def unknown_parameter(name: str, known) -> str:
+    """``unknown parameter 'K_sx1x' (did you mean K_sx1?; see `railsim info`)``: the message for a misspelled
+    parameter, with the nearest known names (:func:`did_you_mean`)."""
+    hint = did_you_mean(name, known)
+    return f"unknown parameter {name!r} ({hint + '; ' if hint else ''}see `railsim info`)"

@@ -429,30 +429,20 @@ class EnsembleInterrupted(KeyboardInterrupt):
         self.result = result
 
 
-#: Wall time of the last progress line written to a log, by run start (stderr not a terminal).
-_logged: dict[float, float] = {}
-
-
 def _progress(enabled: bool, done: float, total: float, members: int, start: float) -> None:
     """A redrawn line on a terminal; in a log (stderr redirected) plain lines, at most one per
     :data:`railsim.running.integrators.PROGRESS_EVERY_LOG` seconds besides the first and the last."""
     if not enabled:
         return
-    from railsim.running.integrators import PROGRESS_EVERY_LOG
+    from railsim.running.integrators import PROGRESS_EVERY_LOG, progress_due
 
-    now = time.perf_counter()
     frac = min(1.0, done / total) if total > 0 else 1.0
-    rate = members * done / max(now - start, 1e-9)
+    rate = members * done / max(time.perf_counter() - start, 1e-9)
     text = f"ensemble of {members}: {100 * frac:5.1f}%  t = {done:7.2f} s  ({rate:6.1f} s/s)"
     if sys.stderr.isatty():
         sys.stderr.write(f"\r  {text}")
         if frac >= 1.0:
             sys.stderr.write("\n")
-    else:
-        last = _logged.get(start)
-        if last is not None and frac < 1.0 and now - last < PROGRESS_EVERY_LOG:
-            return
-        _logged.clear()
-        _logged[start] = now
+    elif progress_due(start, frac, PROGRESS_EVERY_LOG):
         sys.stderr.write(f"progress: {text}\n")
     sys.stderr.flush()

@@ -20,7 +20,6 @@ are those inputs).
 
 from __future__ import annotations
 
-import difflib
 import os
 import sys
 from collections.abc import Iterable
@@ -30,14 +29,8 @@ from typing import TextIO
 
 import numpy as np
 
-from railsim.errors import InputError, UnknownNameError
-from railsim.running.result import (
-    SPEED_PARAM,
-    TRACK_COORD,
-    TRACK_VARIABLES,
-    SimulationResult,
-    track_under_car_body,
-)
+from railsim.errors import InputError, UnknownNameError, did_you_mean
+from railsim.running.result import SimulationResult
 
 #: Rows formatted and written at a time (bounds the memory of a long run's text).
 CHUNK_ROWS = 2000
@@ -97,24 +90,17 @@ def time_series(result: SimulationResult, columns: Iterable[str] | None = None) 
     InputError
         A name in ``columns`` twice, or two columns of one name in the run.
     """
-    n = result.t.size
-    table = [Column("time", "s", "time", "time", np.asarray(result.t, dtype=float))]
-    units = result.state_units if len(result.state_units) == len(result.state_names) else [""] * len(result.state_names)
-    for k, (name, desc) in enumerate(zip(result.state_names, result.describe_states(), strict=True)):
-        table.append(Column(name, units[k], desc, "state", np.asarray(result.x[:, k], dtype=float)))
-    if result.y is not None:
-        for j, name in enumerate(result.output_names):
-            desc = result.output_descriptions[j] if j < len(result.output_descriptions) else ""
-            unit = result.output_units[j] if j < len(result.output_units) else ""
-            table.append(Column(name, unit, desc, "output", np.asarray(result.y[:, j], dtype=float)))
-    table += _track_columns(result)
-    by_name: dict[str, Column] = {}
-    for c in table:
-        if c.name in by_name:
-            raise InputError(f"the run has two columns named {c.name!r} ({by_name[c.name].kind} and {c.kind})")
-        if c.values.shape != (n,):
-            raise InputError(f"column {c.name!r} has {c.values.shape} values for {n} output times")
-        by_name[c.name] = c
+    # the file's own layout (SimulationResult.to_xarray): its variables over time, in its order
+    ds = result.to_xarray(outputs=result.y is not None)
+    table = [Column("time", "s", "time", "time", np.asarray(ds["time"].values, dtype=float))]
+    for name, v in ds.data_vars.items():
+        if v.dims == ("time",):
+            attrs = v.attrs
+            values = np.asarray(v.values, dtype=float)
+            table.append(
+                Column(str(name), str(attrs.get("units", "")), str(attrs.get("long_name", "")), attrs["kind"], values)
+            )
+    by_name = {c.name: c for c in table}  # unique: to_xarray refuses two variables of one name
     if columns is None:
         return table
     wanted = [str(c).strip() for c in columns]
@@ -125,26 +111,12 @@ def time_series(result: SimulationResult, columns: Iterable[str] | None = None) 
             value = f"{result.params[name]:.6g} {unit}".strip()
             raise UnknownNameError(f"no column {name!r}: {name} is a parameter of the run ({value}), not a time series")
         if name not in by_name:
-            near = difflib.get_close_matches(name, list(by_name), n=3, cutoff=0.6)
-            hint = f" (did you mean {' or '.join(near)}?)" if near else ""
-            raise UnknownNameError(f"no column {name!r} in this run{hint}")
+            hint = did_you_mean(name, by_name)
+            raise UnknownNameError(f"no column {name!r} in this run{f' ({hint})' if hint else ''}")
         if name in seen:
             raise InputError(f"column {name!r} is named twice")
         seen.add(name)
     return [table[0], *(by_name[name] for name in wanted if name != "time")]
-
-
-def _track_columns(result: SimulationResult) -> list[Column]:
-    """The track under the car body's centre at every output time (none on the ideal track or without V)."""
-    track = result.track
-    if track is None or SPEED_PARAM not in result.params:
-        return []
-    series = track_under_car_body(track, result.t, float(result.params[SPEED_PARAM]))
-    distance = series[TRACK_COORD]
-    out = [Column(TRACK_COORD, "m", "track distance of the car body's centre, start + V t", "track", distance)]
-    for name, (unit, desc) in TRACK_VARIABLES.items():
-        out.append(Column(name, unit, f"{desc}, under the car body's centre", "track", series[name]))
-    return out
 
 
 def write_rows(columns: list[Column], stream: TextIO) -> int:

@@ -493,6 +493,21 @@ PROGRESS_EVERY_LOG = 10.0
 _progress_shown: dict[float, float] = {}  # the run's start time -> when its last line was shown
 
 
+def progress_due(start: float, frac: float, every: float) -> bool:
+    """Whether the run started at ``start`` (its ``time.perf_counter()``) shows a progress line now.
+
+    Its first line and its last (``frac`` 1) always show, in between one per ``every`` seconds of wall
+    time; a line shown is recorded (one run's record at a time).
+    """
+    now = time.perf_counter()
+    last = _progress_shown.get(start)
+    if last is not None and frac < 1.0 and now - last < every:
+        return False
+    _progress_shown.clear()
+    _progress_shown[start] = now
+    return True
+
+
 def _progress(done: float, total: float, start: float, enabled: bool) -> None:
     """Show how far the run is: a redrawn bar on a terminal, plain lines in a log (stderr redirected).
 
@@ -502,15 +517,11 @@ def _progress(done: float, total: float, start: float, enabled: bool) -> None:
     """
     if not enabled:
         return
-    now = time.perf_counter()
     frac = min(1.0, done / total)
     tty = sys.stderr.isatty()
-    last = _progress_shown.get(start)
-    if last is not None and frac < 1.0 and now - last < (PROGRESS_EVERY_TTY if tty else PROGRESS_EVERY_LOG):
+    if not progress_due(start, frac, PROGRESS_EVERY_TTY if tty else PROGRESS_EVERY_LOG):
         return
-    _progress_shown.clear()
-    _progress_shown[start] = now
-    rate = done / max(now - start, 1e-9)
+    rate = done / max(time.perf_counter() - start, 1e-9)
     if tty:
         bar = "#" * int(30 * frac)
         sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {done:8.3f} s  ({rate:8.3g} s/s)")

@@ -361,7 +361,8 @@ class StudyAnalysis:
         default from :attr:`maximize`).
         """
         n_lev = max(fa.factor.n_levels for fa in self.factors)
-        unit = f" [{self.unit}]" if self.unit and self.unit != "1" else ""
+        shown = scaled_unit(self.unit, 0)
+        unit = f" [{shown}]" if shown else ""
         best = best or f"best = {'highest' if self.maximize else 'lowest'} {self.response_name}"
         name_w = max(10, *(len(_label(fa.factor)) for fa in self.factors))
         head = f"{'factor':<{name_w}} " + " ".join(f"{'L' + str(k + 1):>10}" for k in range(n_lev))

@@ -28,7 +28,6 @@ A series must be reduced: ``max(abs(Y_L1))/mean(Q_L1)`` is one number,
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 
@@ -36,7 +35,7 @@ import numpy as np
 import sympy
 
 from modelgen.expr import ExpressionError, free_names, parse_expression
-from railsim.errors import InputError
+from railsim.errors import InputError, did_you_mean
 
 __all__ = ["ELEMENTWISE", "REDUCTIONS", "SignalExpression", "SignalExpressionError"]
 
@@ -77,8 +76,8 @@ class SignalExpressionError(InputError):
 
 
 def _did_you_mean(name: str, known: Collection[str]) -> str:
-    near = difflib.get_close_matches(name, list(known), n=3, cutoff=0.6)
-    return f" (did you mean {' or '.join(near)}?)" if near else ""
+    hint = did_you_mean(name, known)
+    return f" ({hint})" if hint else ""
 
 
 @dataclass(frozen=True)

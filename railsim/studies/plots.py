@@ -17,6 +17,7 @@ from railsim.studies.analysis import (
     StudyAnalysis,
     level_label,
     level_scale,
+    scaled_unit,
     sig,
 )
 
@@ -139,7 +140,7 @@ def plot_level_means(
             ax.set_ylim(lo, hi)
         _level_axis(ax, fa)
         R = sig(fa.R, RESULT_DIGITS)
-        unit = f" {analysis.unit}" if analysis.unit and analysis.unit != "1" else ""
+        unit = f" {scaled_unit(analysis.unit, 0)}".rstrip()
         ax.set(ylabel=ylabel, title=f"{fa.factor.name}: R = {R}{unit} (rank {fa.rank})")
         ax.grid(alpha=0.3)
     if fas and fas[0].best_level is not None:
@@ -185,7 +186,8 @@ def _level_axis(ax, fa: FactorAnalysis) -> None:
 
 def _response_label(analysis: StudyAnalysis) -> str:
     name = analysis.response_name.replace("_", " ")
-    return name + (f" [{analysis.unit}]" if analysis.unit and analysis.unit != "1" else "")
+    unit = scaled_unit(analysis.unit, 0)
+    return name + (f" [{unit}]" if unit else "")
 
 
 def _limits(series: list[np.ndarray]) -> tuple[float | None, float | None]:

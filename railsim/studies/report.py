@@ -13,7 +13,7 @@ from pathlib import Path
 
 from railsim.atomic import atomic_write
 from railsim.jsonout import dumps
-from railsim.studies.analysis import Factor, analyse, sig
+from railsim.studies.analysis import Factor, analyse, scaled_unit, sig
 from railsim.studies.responses import response_spec
 
 #: The case number of the nominal vehicle (every factor at its default value), computed beside the design.
@@ -80,7 +80,7 @@ def render_report(out: str | Path, meta: dict, records: list[dict]) -> dict:
     lines = [title, f"response {response.describe()}", best, "", analysis.format_levels(), ""]
     lines.append(analysis.format_table(best))
     if nominal is not None:
-        unit = f" {response.unit}" if response.unit and response.unit != "1" else ""
+        unit = f" {scaled_unit(response.unit, 0)}".rstrip()
         lines.append(f"nominal vehicle (every factor at its default): {sig(nominal)}{unit}")
     text = "\n".join(lines)
     files.append(atomic_write(out / "report.txt", text + "\n"))

@@ -63,6 +63,7 @@ import traceback
 from dataclasses import dataclass, field
 
 from railsim.errors import InputError
+from railsim.model.parameters import MAX_SPEED
 from railsim.units import from_kmh, kmh
 
 #: The ``[study.options]`` of every response with their defaults (speeds in km/h, ``dt`` in s): the only keys accepted.
@@ -258,8 +259,8 @@ class ResponseSpec:
 
 #: The responses that are never negative (magnitudes, rms values, quotients of magnitudes).
 NON_NEGATIVE = ("yq_max", "sumy_max", "unloading_max", "sumy_rms", "frame_acc_rms", "comfort_nmv")
-#: Highest critical speed a record may hold [km/h] (railsim.model.parameters.MAX_SPEED).
-MAX_CRITICAL_KMH = 2000.0
+#: Highest critical speed a record may hold [km/h]: the model's top speed.
+MAX_CRITICAL_KMH = kmh(MAX_SPEED)
 
 
 def response_spec(study: dict) -> ResponseSpec:
@@ -512,11 +513,12 @@ def run_response(model, spec: ResponseSpec) -> tuple[float, dict]:
 def run_case(study: dict, case: dict) -> dict:
     """Compute one case; never raises: a failure is recorded with its error (status ``failed``)."""
     start = time.perf_counter()
+    spec = response_spec(study)
     record = {
         **case,
         "response": None,
-        "response_name": response_spec(study).name,
-        "unit": response_spec(study).unit,
+        "response_name": spec.name,
+        "unit": spec.unit,
         "status": "ok",
         "error": None,
         "model_hash": None,
@@ -529,7 +531,6 @@ def run_case(study: dict, case: dict) -> dict:
         model = _vehicle(study["aero"], study["contact"], study.get("track"), study.get("vehicle_spec"))
         record["model_hash"] = getattr(model, "fingerprint", None)
         model = model.with_params({**study["parameters"], **case["params"]})
-        spec = response_spec(study)
         if spec.info.simulated:
             value, details = run_response(model, spec)
         else:

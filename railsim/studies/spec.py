@@ -30,7 +30,6 @@ speed range or design size.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import math
@@ -41,8 +40,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railsim.contact.names import anchored
-from railsim.errors import InputError, UnknownNameError, unknown_parameter
+from railsim.errors import InputError, UnknownNameError, did_you_mean, unknown_parameter
 from railsim.model.parameters import MAX_SPEED, check_parameter
+from railsim.running.vehicle_checks import FLANGE_LIMIT
 from railsim.studies.analysis import Factor
 from railsim.studies.design import count_cases
 from railsim.studies.responses import (
@@ -320,8 +320,8 @@ def _response_table(value, source: str) -> tuple[str, dict]:
             f'such as {{ kind = "yq_max", speed_kmh = 300 }}, got {value!r}'
         )
     if kind not in KINDS:
-        near = difflib.get_close_matches(kind, RESPONSES, n=2, cutoff=0.6)
-        hint = f"did you mean {' or '.join(near)}? " if near else ""
+        hint = did_you_mean(kind, RESPONSES, n=2)
+        hint = f"{hint} " if hint else ""
         raise UnknownStudyNameError(f"{where}: {kind!r} is not a response ({hint}valid: {', '.join(RESPONSES)})")
     if KINDS[kind].simulated and isinstance(value, str):
         raise StudyError(
@@ -335,7 +335,7 @@ def _response_table(value, source: str) -> tuple[str, dict]:
 MAX_RUN_S = 3600.0
 MAX_RUN_STEPS = 50_000_000
 #: Largest initial offset of the leading wheelset [mm] (the flange limit, as --disturbance-mm).
-MAX_DISTURBANCE_MM = 14.0
+MAX_DISTURBANCE_MM = 1e3 * FLANGE_LIMIT
 #: Fields of a run response that are text, and the one that is a whole number.
 _TEXT_FIELDS = ("track", "track_band", "wb", "expr", "name", "unit", "best")
 _INTEGER_FIELDS = ("track_seed",)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from railsim.atomic import TMP_PREFIX, atomic_write
 from railsim.jsonout import dumps
-from railsim.studies.responses import MAX_CRITICAL_KMH, ResponseSpec
+from railsim.studies.responses import ResponseSpec
 from railsim.studies.spec import Case, StudyError, StudySpec, spec_from_meta
 
 CASES = "cases"
@@ -34,8 +34,6 @@ CASES = "cases"
 MAX_RECORD_BYTES = 1 << 20
 #: Largest ``study.json`` [bytes] (the study's content: its factors and levels).
 MAX_META_BYTES = 64 << 20
-#: Highest critical speed a record may hold [km/h] (railsim.model.parameters.MAX_SPEED).
-MAX_RESPONSE_KMH = MAX_CRITICAL_KMH
 #: The fields every case record has (see :func:`railsim.studies.responses.run_case`).
 RECORD_FIELDS = ("case", "levels", "params", "response", "status", "error")
 #: The statuses of a record.
